@@ -1,0 +1,31 @@
+# gmam_planner: set-up on first use, then the job.  `make demo`, `make test`.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.gmam-setup-done
+DEMO_PARAMS ?= config/table.yaml
+
+.PHONY: setup demo test bench clean distclean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt requirements-build.txt constraints.txt setup.py tools/build_interfaces.py $(wildcard gmam_msgs_py/gmam_msgs/msg/*.msg gmam_msgs_py/gmam_msgs/srv/*.srv)
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade "pip==26.3"
+	$(PY) -m pip install --quiet -r requirements.txt -r requirements-build.txt -c constraints.txt
+	$(PY) tools/build_interfaces.py
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+	@echo "gmam_planner: environment ready in $(VENV)"
+
+demo: $(STAMP)
+	$(VENV)/bin/gmam automaton --params $(DEMO_PARAMS)
+
+test: $(STAMP)
+	$(PY) -m pytest test -q
+
+clean:
+	rm -rf build *.egg-info .pytest_cache
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,7 @@
+# A recorded copy of a PlanManipulation request (written to bags).
+geometry_msgs/Pose object_start
+geometry_msgs/Pose object_goal
+float64 goal_tolerance
+string method
+float64 timeout
+uint32 seed

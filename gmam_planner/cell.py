@@ -1,0 +1,297 @@
+"""A cell: the arms, k, the two SIGs and the workcell geometry, parsed from ROS 2 parameters.
+
+One cell is one parameters file; every node and the CLI build a :class:`Cell` from it with
+:func:`cell_from_params`.  Every error names the parameter and the offending value.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .params import (ParameterError, Params, get_float, get_int, get_str, get_str_list,
+                     get_vector, load_params_file)
+
+ArmSet = tuple[str, ...]  # k arm names, always in the order of ``Cell.arms``
+SigEdge = tuple[ArmSet, ArmSet]
+
+ROBOT_MODELS = ("baxter",)
+ARM_SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    model: str
+    base: tuple[float, float, float, float]  # x, y, z (m), yaw (rad)
+
+
+@dataclass(frozen=True)
+class ArmBinding:
+    robot: str
+    side: str  # "left" | "right"
+
+
+@dataclass(frozen=True)
+class Box:
+    name: str
+    size: tuple[float, float, float]
+    position: tuple[float, float, float]  # centre
+    yaw: float = 0.0
+    color: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+
+    @property
+    def top(self) -> float:
+        return self.position[2] + self.size[2] / 2
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    size: tuple[float, float, float]
+    mass: float
+
+
+@dataclass(frozen=True)
+class PreprocessingParams:
+    seed: int = 1
+    stable_poses_per_surface: int = 6
+    grasps_per_pose: int = 4  # per arm
+    handoffs_per_edge: int = 4
+    roadmap_milestones: int = 600
+    ik_restarts: int = 8
+    cache_dir: str = "~/.cache/gmam_planner"
+    jobs: int = 2
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    timeout: float = 60.0
+    goal_tolerance: float = 0.05
+    bag_dir: str = "~/.local/share/gmam_planner/bags"
+
+
+@dataclass(frozen=True)
+class Cell:
+    name: str
+    arms: tuple[str, ...]
+    k: int
+    sig_s: tuple[SigEdge, ...] | None  # None = complete graph
+    sig_h: tuple[SigEdge, ...] | None
+    robots: tuple[Robot, ...] = ()
+    arm_bindings: dict[str, ArmBinding] = field(default_factory=dict)
+    obstacles: tuple[Box, ...] = ()
+    obj: ObjectSpec | None = None
+    start_surfaces: tuple[str, ...] = ()
+    goal_surfaces: tuple[str, ...] = ()
+    other_surfaces: tuple[str, ...] = ()
+    preprocessing: PreprocessingParams = PreprocessingParams()
+    planner: PlannerParams = PlannerParams()
+    params: Params = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def has_geometry(self) -> bool:
+        return bool(self.robots)
+
+    @property
+    def support_surfaces(self) -> tuple[str, ...]:
+        seen: dict[str, None] = {}
+        for name in self.start_surfaces + self.goal_surfaces + self.other_surfaces:
+            seen[name] = None
+        return tuple(seen)
+
+    def obstacle(self, name: str) -> Box:
+        for box in self.obstacles:
+            if box.name == name:
+                return box
+        raise KeyError(name)
+
+    def digest(self) -> str:
+        """Stable hash of every parameter that defines the cell (cache key, bag metadata)."""
+        canonical = json.dumps(self.params, sort_keys=True, default=str).encode()
+        return hashlib.sha256(canonical).hexdigest()
+
+
+# ---- SIG edges -----------------------------------------------------------------------------
+
+def format_arm_set(arm_set: ArmSet) -> str:
+    return "+".join(arm_set)
+
+
+def parse_arm_set(text: str, arms: tuple[str, ...], k: int, name: str, edge: str) -> ArmSet:
+    members = text.split("+")
+    if any(not m.strip() for m in members):
+        raise ParameterError(name, edge, f"malformed arm set '{text}' (arm names joined by '+')")
+    members = [m.strip() for m in members]
+    for m in members:
+        if m not in arms:
+            raise ParameterError(name, edge, f"unknown arm '{m}' (arms are {', '.join(arms)})")
+    if len(set(members)) != len(members):
+        raise ParameterError(name, edge, f"arm repeated in set '{text}'")
+    if len(members) != k:
+        raise ParameterError(name, edge, f"set '{text}' has {len(members)} arms, k = {k}")
+    return tuple(a for a in arms if a in members)
+
+
+def parse_sig(params: Params, name: str, arms: tuple[str, ...], k: int) -> tuple[SigEdge, ...] | None:
+    raw = get_str_list(params, name, default=None, allow_empty_marker=True)
+    if raw is None:
+        return None
+    edges: list[SigEdge] = []
+    seen: set[frozenset[ArmSet]] = set()
+    for text in raw:
+        parts = text.split(":")
+        if len(parts) != 2 or not parts[0].strip() or not parts[1].strip():
+            raise ParameterError(name, text, "malformed edge, expected 'U:V' with U, V arm sets like 'a' or 'a+b'")
+        u = parse_arm_set(parts[0], arms, k, name, text)
+        v = parse_arm_set(parts[1], arms, k, name, text)
+        if u == v:
+            raise ParameterError(name, text, "self-loop: both ends are the same arm set")
+        key = frozenset((u, v))
+        if key in seen:
+            raise ParameterError(name, text, "edge listed twice")
+        seen.add(key)
+        edges.append((u, v))
+    return tuple(edges)
+
+
+def parse_arms(params: Params) -> tuple[tuple[str, ...], int]:
+    arms = get_str_list(params, "arms")
+    if not arms:
+        raise ParameterError("arms", arms, "at least one arm is required")
+    for arm in arms:
+        if not arm or any(c in arm for c in "+: "):
+            raise ParameterError("arms", arms, f"arm name '{arm}' must be non-empty without '+', ':' or spaces")
+    if len(set(arms)) != len(arms):
+        raise ParameterError("arms", arms, "arm names must be unique")
+    k = get_int(params, "k", lo=1, hi=len(arms))
+    return tuple(arms), k
+
+
+# ---- geometry ------------------------------------------------------------------------------
+
+def _parse_robots(params: Params) -> tuple[Robot, ...]:
+    names = get_str_list(params, "robots", default=None)
+    if not names:
+        return ()
+    robots = []
+    for name in names:
+        model = get_str(params, f"robot.{name}.model", default="baxter", choices=ROBOT_MODELS)
+        base = get_vector(params, f"robot.{name}.base", length=4)
+        robots.append(Robot(name, model, tuple(base)))  # type: ignore[arg-type]
+    if len({r.name for r in robots}) != len(robots):
+        raise ParameterError("robots", names, "robot names must be unique")
+    return tuple(robots)
+
+
+def _parse_bindings(params: Params, arms: tuple[str, ...], robots: tuple[Robot, ...]) -> dict[str, ArmBinding]:
+    robot_names = {r.name for r in robots}
+    bindings: dict[str, ArmBinding] = {}
+    for arm in arms:
+        name = f"arm.{arm}"
+        text = get_str(params, name)
+        robot, _, side = text.partition("/")
+        if robot not in robot_names:
+            raise ParameterError(name, text, f"unknown robot '{robot}' (robots are {', '.join(sorted(robot_names))})")
+        if side not in ARM_SIDES:
+            raise ParameterError(name, text, "expected '<robot>/left' or '<robot>/right'")
+        binding = ArmBinding(robot, side)
+        if binding in bindings.values():
+            raise ParameterError(name, text, "this robot arm is already bound to another arm name")
+        bindings[arm] = binding
+    return bindings
+
+
+def _parse_obstacles(params: Params) -> tuple[Box, ...]:
+    names = get_str_list(params, "obstacles", default=[""], allow_empty_marker=True) or []
+    boxes = []
+    for name in names:
+        boxes.append(Box(
+            name,
+            tuple(get_vector(params, f"obstacle.{name}.size", length=3, positive=True)),  # type: ignore[arg-type]
+            tuple(get_vector(params, f"obstacle.{name}.position", length=3)),  # type: ignore[arg-type]
+            get_float(params, f"obstacle.{name}.yaw", default=0.0),
+            tuple(get_vector(params, f"obstacle.{name}.color", length=4, default=[0.6, 0.6, 0.6, 1.0])),  # type: ignore[arg-type]
+        ))
+    if len({b.name for b in boxes}) != len(boxes):
+        raise ParameterError("obstacles", names, "obstacle names must be unique")
+    return tuple(boxes)
+
+
+def _parse_surfaces(params: Params, role: str, obstacles: tuple[Box, ...], required: bool) -> tuple[str, ...]:
+    name = f"surfaces.{role}"
+    surfaces = get_str_list(params, name, default=None if required else [""], allow_empty_marker=True)
+    if surfaces is None or (required and not surfaces):
+        raise ParameterError(name, surfaces, "at least one support surface (an obstacle name) is required")
+    known = {b.name for b in obstacles}
+    for s in surfaces:
+        if s not in known:
+            raise ParameterError(name, surfaces, f"'{s}' is not an obstacle (obstacles are {', '.join(sorted(known))})")
+    return tuple(surfaces)
+
+
+def _parse_preprocessing(params: Params) -> PreprocessingParams:
+    d = PreprocessingParams()
+    p = "preprocessing."
+    return PreprocessingParams(
+        seed=get_int(params, p + "seed", d.seed, lo=0),
+        stable_poses_per_surface=get_int(params, p + "stable_poses_per_surface", d.stable_poses_per_surface, lo=1, hi=1000),
+        grasps_per_pose=get_int(params, p + "grasps_per_pose", d.grasps_per_pose, lo=1, hi=100),
+        handoffs_per_edge=get_int(params, p + "handoffs_per_edge", d.handoffs_per_edge, lo=1, hi=1000),
+        roadmap_milestones=get_int(params, p + "roadmap_milestones", d.roadmap_milestones, lo=10, hi=200000),
+        ik_restarts=get_int(params, p + "ik_restarts", d.ik_restarts, lo=1, hi=1000),
+        cache_dir=get_str(params, p + "cache_dir", d.cache_dir),
+        jobs=get_int(params, p + "jobs", d.jobs, lo=1, hi=64),
+    )
+
+
+def _parse_planner(params: Params) -> PlannerParams:
+    d = PlannerParams()
+    return PlannerParams(
+        timeout=get_float(params, "planner.timeout", d.timeout, lo=0.0, lo_open=True),
+        goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True),
+        bag_dir=get_str(params, "planner.bag_dir", d.bag_dir),
+    )
+
+
+def cell_from_params(params: Params, require_geometry: bool = False) -> Cell:
+    """Validate a flat parameter dict and build the :class:`Cell`.
+
+    The automaton part (``arms``, ``k``, ``sig_s``, ``sig_h``) is always required; the
+    geometry (``robots`` ...) only with ``require_geometry``.
+    """
+    arms, k = parse_arms(params)
+    sig_s = parse_sig(params, "sig_s", arms, k)
+    sig_h = parse_sig(params, "sig_h", arms, k)
+    name = get_str(params, "cell.name", default="cell")
+    robots = _parse_robots(params)
+    if require_geometry and not robots:
+        raise ParameterError("robots", params.get("robots"), "the cell needs at least one robot for planning")
+    if not robots:
+        return Cell(name, arms, k, sig_s, sig_h, params=dict(params))
+    bindings = _parse_bindings(params, arms, robots)
+    obstacles = _parse_obstacles(params)
+    size = get_vector(params, "object.size", length=3, positive=True)
+    mass = get_float(params, "object.mass", default=0.5, lo=0.0, lo_open=True)
+    return Cell(
+        name, arms, k, sig_s, sig_h, robots, bindings, obstacles, ObjectSpec(tuple(size), mass),  # type: ignore[arg-type]
+        _parse_surfaces(params, "start", obstacles, True),
+        _parse_surfaces(params, "goal", obstacles, True),
+        _parse_surfaces(params, "other", obstacles, False),
+        _parse_preprocessing(params), _parse_planner(params), params=dict(params),
+    )
+
+
+def load_cell(path: str | Path, require_geometry: bool = False) -> Cell:
+    return cell_from_params(load_params_file(path), require_geometry=require_geometry)
+
+
+def expand_path(text: str) -> Path:
+    return Path(text).expanduser()
+
+
+__all__ = [
+    "ArmBinding", "ArmSet", "Box", "Cell", "ObjectSpec", "ParameterError", "PlannerParams",
+    "PreprocessingParams", "Robot", "SigEdge", "cell_from_params", "format_arm_set", "load_cell",
+    "expand_path",
+]

@@ -1,0 +1,81 @@
+"""Rigid transforms as (position, quaternion xyzw) pairs, the convention of pybullet and ROS."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def matrix_to_quat(m: np.ndarray) -> np.ndarray:
+    t = np.trace(m)
+    if t > 0:
+        s = 2.0 * np.sqrt(t + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    q = np.asarray(q, dtype=float)
+    q /= np.linalg.norm(q)
+    return q if q[3] >= 0 else -q
+
+
+def yaw_quat(yaw: float) -> np.ndarray:
+    return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A rigid transform: ``position`` (3,) in metres and ``orientation`` (4,) quaternion xyzw."""
+
+    position: np.ndarray
+    orientation: np.ndarray
+
+    @staticmethod
+    def of(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> "Pose":
+        q = np.asarray(orientation, dtype=float)
+        return Pose(np.asarray(position, dtype=float), q / np.linalg.norm(q))
+
+    @staticmethod
+    def identity() -> "Pose":
+        return Pose.of((0.0, 0.0, 0.0))
+
+    @staticmethod
+    def from_matrix(m: np.ndarray) -> "Pose":
+        return Pose(np.array(m[:3, 3], dtype=float), matrix_to_quat(m[:3, :3]))
+
+    def matrix(self) -> np.ndarray:
+        m = np.eye(4)
+        m[:3, :3] = quat_to_matrix(self.orientation)
+        m[:3, 3] = self.position
+        return m
+
+    def __mul__(self, other: "Pose") -> "Pose":
+        return Pose.from_matrix(self.matrix() @ other.matrix())
+
+    def inverse(self) -> "Pose":
+        return Pose.from_matrix(np.linalg.inv(self.matrix()))
+
+    def as_list(self) -> list[float]:
+        return [*map(float, self.position), *map(float, self.orientation)]
+
+    def distance(self, other: "Pose") -> float:
+        return float(np.linalg.norm(self.position - other.position))
+
+    def angle(self, other: "Pose") -> float:
+        d = abs(float(np.dot(self.orientation, other.orientation)))
+        return 2.0 * float(np.arccos(min(1.0, d)))

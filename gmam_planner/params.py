@@ -1,0 +1,162 @@
+"""Flat ROS 2 parameter dictionaries: read from a params file, typed access with clear errors.
+
+A cell is one standard ROS 2 parameters file (``/**: ros__parameters:``).  Nested YAML maps
+become dotted names exactly as rcl does (``robot: {a: {base: [...]}}`` -> ``robot.a.base``), so
+the nodes (which receive the values from rcl) and the CLI (which reads the file here) see the
+same dictionary.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+Params = dict[str, Any]
+
+EMPTY_LIST_HINT = (
+    'an empty YAML list [] has no type in ROS 2 parameters; write [""] for a list with no entries'
+)
+
+
+class ParameterError(ValueError):
+    """A cell parameter is missing or invalid.  ``name`` is the offending parameter."""
+
+    def __init__(self, name: str, value: Any, reason: str):
+        self.name, self.value, self.reason = name, value, reason
+        super().__init__(f"parameter '{name}' = {value!r}: {reason}")
+
+
+def _flatten(prefix: str, node: Any, out: Params) -> None:
+    if isinstance(node, Mapping):
+        for key, value in node.items():
+            _flatten(f"{prefix}.{key}" if prefix else str(key), value, out)
+    else:
+        out[prefix] = node
+
+
+def load_params_file(path: str | Path, node_name: str | None = None) -> Params:
+    """Read a ROS 2 parameters file into a flat ``{dotted_name: value}`` dict.
+
+    Sections apply as in rcl: ``/**`` first, then ``/<node_name>`` or ``<node_name>``.
+    """
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ParameterError("params", str(path), f"cannot read file: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ParameterError("params", str(path), f"not valid YAML: {exc}") from exc
+    if not isinstance(doc, Mapping) or not doc:
+        raise ParameterError("params", str(path), "expected a ROS 2 parameters file ('/**: ros__parameters: ...')")
+    sections = ["/**", "**"]
+    if node_name:
+        sections += [f"/{node_name}", node_name]
+    out: Params = {}
+    found = False
+    for section in sections:
+        body = doc.get(section)
+        if body is None:
+            continue
+        if not isinstance(body, Mapping) or "ros__parameters" not in body:
+            raise ParameterError("params", str(path), f"section '{section}' has no 'ros__parameters' map")
+        _flatten("", body["ros__parameters"] or {}, out)
+        found = True
+    if not found:
+        raise ParameterError("params", str(path), "no '/**' section with 'ros__parameters'")
+    return out
+
+
+def params_hash_text(path: str | Path) -> bytes:
+    """The bytes that identify a cell file for caching."""
+    return Path(path).read_bytes()
+
+
+# ---- typed getters -------------------------------------------------------------------------
+
+_MISSING = object()
+
+
+def get_int(params: Params, name: str, default: Any = _MISSING, lo: int | None = None, hi: int | None = None) -> int:
+    value = _get(params, name, default)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ParameterError(name, value, "expected an integer")
+    if lo is not None and value < lo:
+        raise ParameterError(name, value, f"must be >= {lo}")
+    if hi is not None and value > hi:
+        raise ParameterError(name, value, f"must be <= {hi}")
+    return value
+
+
+def get_float(params: Params, name: str, default: Any = _MISSING, lo: float | None = None,
+              hi: float | None = None, lo_open: bool = False) -> float:
+    value = _get(params, name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, value, "expected a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(name, value, "must be finite")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        raise ParameterError(name, value, f"must be {'>' if lo_open else '>='} {lo}")
+    if hi is not None and value > hi:
+        raise ParameterError(name, value, f"must be <= {hi}")
+    return value
+
+
+def get_str(params: Params, name: str, default: Any = _MISSING, choices: tuple[str, ...] | None = None) -> str:
+    value = _get(params, name, default)
+    if not isinstance(value, str):
+        raise ParameterError(name, value, "expected a string")
+    if choices is not None and value not in choices:
+        raise ParameterError(name, value, f"must be one of {', '.join(choices)}")
+    return value
+
+
+def get_bool(params: Params, name: str, default: Any = _MISSING) -> bool:
+    value = _get(params, name, default)
+    if not isinstance(value, bool):
+        raise ParameterError(name, value, "expected true or false")
+    return value
+
+
+def get_str_list(params: Params, name: str, default: Any = _MISSING, allow_empty_marker: bool = False) -> list[str] | None:
+    """A string array.  With ``allow_empty_marker``, ``[""]`` means the empty list."""
+    value = _get(params, name, default)
+    if value is None:
+        return None
+    _reject_empty_yaml_list(name, value)
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ParameterError(name, value, "expected a list of strings")
+    if allow_empty_marker and value == [""]:
+        return []
+    return list(value)
+
+
+def get_vector(params: Params, name: str, length: int | None = None, default: Any = _MISSING,
+               positive: bool = False) -> list[float]:
+    value = _get(params, name, default)
+    _reject_empty_yaml_list(name, value)
+    if not isinstance(value, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise ParameterError(name, value, "expected a list of numbers")
+    if length is not None and len(value) != length:
+        raise ParameterError(name, value, f"expected {length} numbers, got {len(value)}")
+    floats = [float(v) for v in value]
+    if not all(math.isfinite(v) for v in floats):
+        raise ParameterError(name, value, "numbers must be finite")
+    if positive and not all(v > 0 for v in floats):
+        raise ParameterError(name, value, "numbers must be > 0")
+    return floats
+
+
+def _reject_empty_yaml_list(name: str, value: Any) -> None:
+    if isinstance(value, list) and not value:
+        raise ParameterError(name, value, EMPTY_LIST_HINT)
+
+
+def _get(params: Params, name: str, default: Any) -> Any:
+    if name in params:
+        return params[name]
+    if default is _MISSING:
+        raise ParameterError(name, None, "is required but missing")
+    return default
