@@ -1,0 +1,70 @@
+"""A manipulation plan: typed mode transitions, each with its part of one multi-arm trajectory.
+
+Like MoveIt Task Constructor's stages: every :class:`ModeTransition` names its kind, the arms
+acting, the automaton states it connects, its cost and a comment.  The whole plan shares one
+time-parameterised :class:`Trajectory` over the joints of every arm.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .geometry import Pose
+
+TRANSITION_KINDS = ("move", "transfer", "regrasp", "handoff")
+
+
+@dataclass
+class Trajectory:
+    """Joint positions (T, J) at ``times`` (T,), seconds from the start; ``joint_names`` (J,).
+
+    ``object_poses`` (T, 7) gives the object pose (x y z qx qy qz qw) at each point, and
+    ``holding`` (T,) which arms hold it ("" when it rests), so the bag can record /tf.
+    """
+
+    joint_names: list[str]
+    times: np.ndarray
+    positions: np.ndarray
+    object_poses: np.ndarray
+    holding: list[str] = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1]) if len(self.times) else 0.0
+
+    def object_pose(self, i: int) -> Pose:
+        return Pose.of(self.object_poses[i, :3], self.object_poses[i, 3:])
+
+
+@dataclass
+class ModeTransition:
+    kind: str  # one of TRANSITION_KINDS
+    arms: list[str]
+    from_state: str
+    to_state: str
+    start_time: float
+    end_time: float
+    cost: float
+    comment: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in TRANSITION_KINDS:
+            raise ValueError(f"unknown transition kind {self.kind!r}")
+
+
+@dataclass
+class PlanStatistics:
+    search_time: float = 0.0
+    expansions: int = 0
+    transitions: int = 0
+    path_duration: float = 0.0
+    collision_checks: int = 0
+    method: str = "gmam"
+
+
+@dataclass
+class Plan:
+    transitions: list[ModeTransition]
+    trajectory: Trajectory
+    statistics: PlanStatistics
