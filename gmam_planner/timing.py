@@ -1,0 +1,159 @@
+"""Time parameterisation of multi-arm waypoint sequences.
+
+A plan's motion is a list of :class:`MotionSegment`: waypoints over the joints of every arm
+(arms in cell order, each arm's 7 joints), the arms that hold the object along it (with their
+grasps) and, when nobody holds it, the pose where it rests.
+
+Timing model (kinematic, as in the paper): the straight joint-space piece between two
+consecutive points lasts ``max_j |dq_j| / v_max_j`` over the joints that move, at the URDF
+velocity limits; pieces follow one another.  Before timing, every piece is densified so that
+consecutive points are at most ``max_step`` (0.1 rad) apart in every joint; densifying a
+straight piece does not change its duration, so :func:`path_duration` of the raw waypoints
+equals the duration of the timed trajectory.  The object pose at every point is the resting
+pose, or follows the first holding arm's grasp.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .geometry import Pose
+from .plan import Trajectory
+
+MAX_STEP = 0.1  # rad, largest joint change between consecutive trajectory points
+
+# (arm, q of that arm, grasp) -> object pose; Workcell.object_pose_from_grasp fits.
+ObjectFromGrasp = Callable[[str, np.ndarray, Pose], Pose]
+
+
+@dataclass
+class MotionSegment:
+    """Waypoints ``positions`` (N, J) of all joints; ``holding`` arm -> grasp (gripper in the
+    object frame) for the arms that hold the object throughout; ``object_pose`` the resting
+    pose when ``holding`` is empty (ignored otherwise)."""
+
+    positions: np.ndarray
+    holding: dict[str, Pose] = field(default_factory=dict)
+    object_pose: Pose | None = None
+
+    def __post_init__(self) -> None:
+        self.positions = np.atleast_2d(np.asarray(self.positions, dtype=float))
+
+
+def densify(positions: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
+    """Insert points on the straight pieces so no joint changes by more than ``max_step``."""
+    w = np.atleast_2d(np.asarray(positions, dtype=float))
+    if len(w) < 2:
+        return w.copy()
+    out = [w[:1]]
+    for a, b in zip(w[:-1], w[1:]):
+        n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / max_step - 1e-12)))
+        t = (np.arange(1, n + 1) / n)[:, None]
+        out.append(a + (b - a) * t)
+    return np.vstack(out)
+
+
+def piece_durations(positions: np.ndarray, vmax: np.ndarray) -> np.ndarray:
+    """Duration of every straight piece: max over joints of |dq_j| / vmax_j."""
+    w = np.atleast_2d(np.asarray(positions, dtype=float))
+    if len(w) < 2:
+        return np.zeros(0)
+    return np.max(np.abs(np.diff(w, axis=0)) / np.asarray(vmax, dtype=float), axis=1)
+
+
+def path_duration(positions: np.ndarray, vmax: np.ndarray) -> float:
+    return float(piece_durations(positions, vmax).sum())
+
+
+def arm_path_duration(waypoints: Sequence[np.ndarray], vmax_arm: np.ndarray) -> float:
+    """Duration of one arm's waypoint list (the others standing still)."""
+    if len(waypoints) < 2:
+        return 0.0
+    return path_duration(np.asarray(waypoints, dtype=float), vmax_arm)
+
+
+def holder_label(holding: dict[str, Pose] | Sequence[str], arms: Sequence[str]) -> str:
+    """'a+b' in cell order, '' when nobody holds the object."""
+    return "+".join(a for a in arms if a in holding)
+
+
+def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
+                      joint_names: Sequence[str], vmax: np.ndarray,
+                      object_from_grasp: ObjectFromGrasp | None = None,
+                      max_step: float = MAX_STEP, dof: int = 7) -> Trajectory:
+    """One :class:`Trajectory` through all segments in sequence.
+
+    ``joint_names``/``vmax`` (J,) cover ``arms`` in order, ``dof`` joints each.  Consecutive
+    segments share their boundary point (a segment's first point equals the previous one's
+    last); the duplicate is dropped so times strictly increase, except where a segment has a
+    single point.  ``object_from_grasp`` is needed when a segment holds the object.
+    """
+    vmax = np.asarray(vmax, dtype=float)
+    J = len(joint_names)
+    if vmax.shape != (J,):
+        raise ValueError(f"vmax has shape {vmax.shape}, expected ({J},)")
+    arm_cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
+    times: list[float] = []
+    points: list[np.ndarray] = []
+    poses: list[list[float]] = []
+    holders: list[str] = []
+    t = 0.0
+    for seg in segments:
+        w = seg.positions
+        if w.shape[1] != J:
+            raise ValueError(f"segment has {w.shape[1]} joints, expected {J}")
+        dense = densify(w, max_step)
+        durations = piece_durations(dense, vmax)
+        label = holder_label(seg.holding, arms)
+        carrier = next((a for a in arms if a in seg.holding), None)
+        start = 0
+        if points and np.allclose(points[-1], dense[0], atol=1e-9):
+            start = 1  # shared boundary point
+            if holders[-1] != label:
+                # the boundary point belongs to both; record the new holder from here on
+                holders[-1] = label
+        for i in range(start, len(dense)):
+            if i > 0:
+                t += float(durations[i - 1])
+            q = dense[i]
+            if carrier is not None:
+                if object_from_grasp is None:
+                    raise ValueError("a segment holds the object: object_from_grasp is required")
+                pose = object_from_grasp(carrier, q[arm_cols[carrier]], seg.holding[carrier])
+            else:
+                pose = seg.object_pose
+            times.append(t)
+            points.append(q.copy())
+            poses.append(pose.as_list() if pose is not None else [math.nan] * 7)
+            holders.append(label)
+    positions = np.array(points, dtype=float).reshape(-1, J)
+    return Trajectory(list(joint_names), np.array(times, dtype=float), positions,
+                      np.array(poses, dtype=float).reshape(-1, 7), holders)
+
+
+def workcell_joint_names(workcell, arms: Sequence[str]) -> list[str]:
+    return [n for a in arms for n in workcell.joint_names(a)]
+
+
+def workcell_vmax(workcell, arms: Sequence[str]) -> np.ndarray:
+    return np.concatenate([workcell.velocity_limits(a) for a in arms])
+
+
+def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float = MAX_STEP) -> Trajectory:
+    """:func:`time_parameterize` with the joint names, velocity limits and FK of ``workcell``.
+
+    ``object_from_grasp`` runs FK, which moves that arm of the workcell (state is restored
+    by whoever sets configurations next; the search always sets every arm it checks).
+    """
+    arms = list(workcell.arms)
+    return time_parameterize(segments, arms, workcell_joint_names(workcell, arms),
+                             workcell_vmax(workcell, arms), workcell.object_pose_from_grasp,
+                             max_step=max_step, dof=workcell.dof(arms[0]))
+
+
+__all__ = ["MAX_STEP", "MotionSegment", "arm_path_duration", "densify", "holder_label",
+           "path_duration", "piece_durations", "time_parameterize", "time_segments",
+           "workcell_joint_names", "workcell_vmax"]
