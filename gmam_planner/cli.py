@@ -1,0 +1,50 @@
+"""`gmam`: the command-line front end.  Each subcommand lives in gmam_planner/commands/."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .params import ParameterError
+
+# subcommand -> (module, one-line help); modules are imported only when used (rclpy is heavy).
+COMMANDS = {
+    "automaton": ("automaton_cmd", "build G_MAM for a cell (or n, k) and print/plot it"),
+    "preprocess": ("preprocess_cmd", "run (or load from cache) the preprocessing of a cell"),
+    "render": ("render_cmd", "render a cell to a PNG image"),
+    "queries": ("queries_cmd", "print random valid queries for a cell"),
+    "plan": ("plan_cmd", "call the planning service and print the plan"),
+    "launch": ("launch_cmd", "start the three nodes for a cell"),
+    "replay": ("replay_cmd", "republish or render a recorded solution bag"),
+    "bench": ("bench_cmd", "reproduce the paper's evaluation (Fig. 12)"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="gmam", description="Prehensile multi-arm manipulation planning (G_MAM).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    modules = {}
+    for name, (module, help_text) in COMMANDS.items():
+        try:
+            mod = importlib.import_module(f".commands.{module}", __package__)
+        except ModuleNotFoundError as exc:
+            if exc.name and exc.name.endswith(module):
+                continue  # subcommand not shipped in this build
+            raise
+        mod.add_arguments(sub.add_parser(name, help=help_text, description=help_text))
+        modules[name] = mod
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(modules[args.command].run(args) or 0)
+    except ParameterError as exc:
+        print(f"gmam {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,29 @@
+"""Shared test fixtures: cell files, an isolated ROS domain per test session."""
+from __future__ import annotations
+
+import os
+import random
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "config"
+
+
+@pytest.fixture(scope="session")
+def ros_env() -> dict[str, str]:
+    """Environment for child ROS processes: a domain of their own, localhost discovery only."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(random.Random(os.getpid()).randint(100, 200))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def write_params(tmp_path: Path, body: str, name: str = "cell.yaml") -> Path:
+    """A ROS 2 params file whose ros__parameters are ``body`` (indented YAML lines)."""
+    path = tmp_path / name
+    lines = "\n".join("    " + line for line in body.strip().splitlines())
+    path.write_text(f"/**:\n  ros__parameters:\n{lines}\n")
+    return path

@@ -1,0 +1,86 @@
+"""Cell parameter files: the automaton part, and errors that name the parameter and value."""
+from __future__ import annotations
+
+import pytest
+
+from conftest import CONFIG, write_params
+from gmam_planner.cell import load_cell
+from gmam_planner.params import ParameterError, load_params_file
+
+BASE = 'arms: [a, b, c]\nk: 1\n'
+
+
+def error_of(tmp_path, body) -> ParameterError:
+    with pytest.raises(ParameterError) as info:
+        load_cell(write_params(tmp_path, body))
+    return info.value
+
+
+def test_missing_sigs_mean_complete_graph(tmp_path):
+    cell = load_cell(write_params(tmp_path, BASE))
+    assert cell.sig_s is None and cell.sig_h is None
+
+
+def test_empty_marker_means_no_edge(tmp_path):
+    cell = load_cell(write_params(tmp_path, BASE + 'sig_s: [""]\nsig_h: ["a:b"]'))
+    assert cell.sig_s == () and cell.sig_h == ((("a",), ("b",)),)
+
+
+def test_literal_empty_list_is_rejected_with_how_to_write_it(tmp_path):
+    err = error_of(tmp_path, BASE + "sig_s: []")
+    assert err.name == "sig_s" and '[""]' in str(err)
+
+
+def test_k2_sets_are_parsed_in_arm_order(tmp_path):
+    cell = load_cell(write_params(tmp_path, 'arms: [a, b, c]\nk: 2\nsig_h: ["b+a:c+b"]'))
+    assert cell.sig_h == ((("a", "b"), ("b", "c")),)
+
+
+@pytest.mark.parametrize("body,name,fragment", [
+    ("arms: [a, b, c]\nk: 0", "k", ">= 1"),
+    ("arms: [a, b, c]\nk: 4", "k", "<= 3"),
+    ("arms: [a, b, c]\nk: two", "k", "integer"),
+    (BASE + 'sig_s: ["a:z"]', "sig_s", "unknown arm 'z'"),
+    (BASE + 'sig_h: ["a+a:b"]', "sig_h", "repeated"),
+    (BASE + 'sig_h: ["a-b"]', "sig_h", "malformed"),
+    (BASE + 'sig_h: ["a:b:c"]', "sig_h", "malformed"),
+    (BASE + 'sig_h: [":b"]', "sig_h", "malformed"),
+    (BASE + 'sig_s: ["a+b:c"]', "sig_s", "has 2 arms, k = 1"),
+    (BASE + 'sig_s: ["a:a"]', "sig_s", "self-loop"),
+    (BASE + 'sig_s: ["a:b", "b:a"]', "sig_s", "twice"),
+    ("arms: [a, a]\nk: 1", "arms", "unique"),
+    ("k: 1", "arms", "missing"),
+])
+def test_bad_parameters_name_the_field_and_value(tmp_path, body, name, fragment):
+    err = error_of(tmp_path, body)
+    assert err.name == name
+    assert fragment in str(err)
+    assert name in str(err)
+
+
+def test_bad_edge_value_is_quoted(tmp_path):
+    err = error_of(tmp_path, BASE + 'sig_s: ["a:zz"]')
+    assert "'a:zz'" in str(err)
+
+
+def test_not_a_params_file(tmp_path):
+    path = tmp_path / "x.yaml"
+    path.write_text("arms: [a]\n")
+    with pytest.raises(ParameterError, match="ros__parameters"):
+        load_params_file(path)
+
+
+def test_nested_maps_flatten_to_dotted_names(tmp_path):
+    params = load_params_file(write_params(tmp_path, BASE + "robot:\n  r1:\n    base: [0.0, 1.0, 0.0, 0.0]"))
+    assert params["robot.r1.base"] == [0.0, 1.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("name,n,stable,handoffs", [("shelves", 2, 2, 1), ("table", 4, 4, 5)])
+def test_shipped_cells(name, n, stable, handoffs):
+    from gmam_planner.automaton import build_automaton
+    cell = load_cell(CONFIG / f"{name}.yaml")
+    assert len(cell.arms) == n and cell.k == 1
+    s = build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h).summary()
+    assert (s["stable_states"], s["handoff_states"]) == (stable, handoffs)
+    if name == "shelves":
+        assert cell.sig_s == () and s["edges"]["move"] == 0

@@ -1,0 +1,62 @@
+"""`gmam automaton`: JSON counts, readable summary, plots, and errors on bad input."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import CONFIG, write_params
+from gmam_planner.cli import main
+
+
+def run_json(capsys, *argv) -> dict:
+    assert main(["automaton", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_generic_n_k_json(capsys):
+    out = run_json(capsys, "--arms", "6", "--k", "1")
+    assert out["stable_states"] == 6 and out["handoff_states"] == 15
+    assert out["total_edges"] - out["edges"]["handoff_regrasp"] == 117
+    assert set(out) == {"arms", "k", "stable_states", "handoff_states", "edges", "total_edges"}
+
+
+def test_cell_json_and_full(capsys):
+    out = run_json(capsys, "--params", str(CONFIG / "table.yaml"))
+    assert out["k"] == 1 and len(out["arms"]) == 4 and out["handoff_states"] == 5
+    full = run_json(capsys, "--params", str(CONFIG / "table.yaml"), "--full")
+    assert full["stable_states"] == 15 and full["handoff_states"] == 105
+
+
+def test_readable_summary(capsys):
+    assert main(["automaton", "--arms", "3", "--k", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "3 stable" in text and "handoff_handoff" in text
+
+
+def test_plot_and_fig7(tmp_path, capsys):
+    plot, fig7 = tmp_path / "a.png", tmp_path / "f7.png"
+    assert main(["automaton", "--params", str(CONFIG / "table.yaml"), "--plot", str(plot)]) == 0
+    assert main(["automaton", "--fig7", str(fig7)]) == 0
+    for p in (plot, fig7):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["--arms", "3", "--k", "5"], "--k"),
+    (["--arms", "0", "--k", "1"], "--arms"),
+    ([], "--params"),
+])
+def test_bad_arguments(capsys, argv, fragment):
+    assert main(["automaton", *argv]) == 2
+    assert fragment in capsys.readouterr().err
+
+
+def test_bad_cell_file_exit_code_and_message(tmp_path):
+    path = write_params(tmp_path, 'arms: [a, b]\nk: 1\nsig_h: ["a:q"]')
+    proc = subprocess.run([sys.executable, "-m", "gmam_planner.cli", "automaton", "--params", str(path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "sig_h" in proc.stderr and "unknown arm 'q'" in proc.stderr
