@@ -1,0 +1,216 @@
+"""Artifact cache: round trip, corruption, staleness, crash safety."""
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gmam_planner import cache as cache_mod
+from gmam_planner.artifacts import ArmGrasp, Artifacts, Grasp, Handoff, Heuristic, Roadmap, StablePose
+from gmam_planner.cache import ArtifactCache, cache_key
+from gmam_planner.cell import cell_from_params
+from gmam_planner.geometry import Pose
+
+
+def make_artifacts(seed=0) -> Artifacts:
+    rng = np.random.default_rng(seed)
+    pose = lambda: Pose.of(rng.normal(size=3), rng.normal(size=4))
+    grasps = [Grasp(i, pose()) for i in range(5)]
+    stable = [StablePose(i, "table" if i % 2 else "shelf", pose(),
+                         {"a": [ArmGrasp("a", int(g), rng.normal(size=7)) for g in range(i % 3)],
+                          "b": [ArmGrasp("b", 4, rng.normal(size=7))]}) for i in range(4)]
+    handoffs = [Handoff(0, (("a",), ("b",)), pose(), (ArmGrasp("a", 1, rng.normal(size=7)),),
+                        (ArmGrasp("b", 2, rng.normal(size=7)),))]
+    home = {"a": rng.normal(size=7), "b": rng.normal(size=7)}
+    roadmaps = {arm: Roadmap(arm, [f"{arm}_j{i}" for i in range(7)], rng.normal(size=(30, 7)),
+                             rng.integers(0, 30, size=(50, 2)), rng.random(50)) for arm in ("a", "b")}
+    heuristic = Heuristic(["s0", "s1", "h0"], rng.random((3, 3)))
+    return Artifacts("deadbeef", grasps, stable, handoffs, home, roadmaps, heuristic)
+
+
+def assert_artifacts_equal(x: Artifacts, y: Artifacts) -> None:
+    def pose_eq(p, q):
+        np.testing.assert_array_equal(p.position, q.position)
+        np.testing.assert_array_equal(p.orientation, q.orientation)
+
+    def ag_eq(p, q):
+        assert (p.arm, p.grasp) == (q.arm, q.grasp)
+        np.testing.assert_array_equal(p.q, q.q)
+
+    assert x.cell_hash == y.cell_hash
+    assert [g.index for g in x.grasps] == [g.index for g in y.grasps]
+    for g, h in zip(x.grasps, y.grasps):
+        pose_eq(g.gripper_in_object, h.gripper_in_object)
+    assert len(x.stable_poses) == len(y.stable_poses)
+    for s, t in zip(x.stable_poses, y.stable_poses):
+        assert (s.index, s.surface, list(s.grasps)) == (t.index, t.surface, list(t.grasps))
+        pose_eq(s.pose, t.pose)
+        for arm in s.grasps:
+            assert len(s.grasps[arm]) == len(t.grasps[arm])
+            for p, q in zip(s.grasps[arm], t.grasps[arm]):
+                ag_eq(p, q)
+    assert len(x.handoffs) == len(y.handoffs)
+    for h, k in zip(x.handoffs, y.handoffs):
+        assert (h.index, h.sets) == (k.index, k.sets)
+        pose_eq(h.pose, k.pose)
+        for p, q in zip(h.first + h.second, k.first + k.second):
+            ag_eq(p, q)
+    assert list(x.home) == list(y.home)
+    for arm in x.home:
+        np.testing.assert_array_equal(x.home[arm], y.home[arm])
+    assert list(x.roadmaps) == list(y.roadmaps)
+    for arm in x.roadmaps:
+        r, s = x.roadmaps[arm], y.roadmaps[arm]
+        assert (r.arm, r.joint_names) == (s.arm, s.joint_names)
+        np.testing.assert_array_equal(r.vertices, s.vertices)
+        np.testing.assert_array_equal(r.edges, s.edges)
+        np.testing.assert_array_equal(r.costs, s.costs)
+    assert (x.heuristic is None) == (y.heuristic is None)
+    if x.heuristic is not None:
+        assert x.heuristic.state_names == y.heuristic.state_names
+        np.testing.assert_array_equal(x.heuristic.costs, y.heuristic.costs)
+
+
+@pytest.fixture
+def cell():
+    return cell_from_params({"arms": ["a", "b"], "k": 1})
+
+
+def payload(root: Path, key: str) -> Path:
+    return root / json.loads((root / f"{key}.json").read_text())["payload"]
+
+
+def test_key(cell):
+    other = cell_from_params({"arms": ["a", "b"], "k": 1, "cell.name": "x"})
+    assert cache_key(cell) == cache_key(cell) and len(cache_key(cell)) == 64
+    assert cache_key(cell) != cache_key(other)
+
+
+def test_round_trip(tmp_path, cell):
+    c = ArtifactCache(tmp_path)
+    key = cache_key(cell)
+    assert c.load(key) is None
+    a = make_artifacts()
+    c.save(key, a)
+    assert_artifacts_equal(a, c.load(key))
+    # empty artifacts too
+    e = Artifacts("x", [], [], [], {})
+    c.save("e" * 64, e)
+    assert_artifacts_equal(e, c.load("e" * 64))
+    # overwrite replaces the payload, leaves one payload file
+    b = make_artifacts(1)
+    c.save(key, b)
+    assert_artifacts_equal(b, c.load(key))
+    assert len(list(tmp_path.glob(f"{key}.*.npz"))) == 1
+
+
+def test_no_pickle(tmp_path, cell):
+    c = ArtifactCache(tmp_path)
+    key = cache_key(cell)
+    c.save(key, make_artifacts())
+    with np.load(payload(tmp_path, key), allow_pickle=False) as z:
+        assert all(z[n].dtype != object for n in z.files)
+
+
+@pytest.mark.parametrize("damage", ["flip", "truncate", "manifest_garbage", "missing_payload"])
+def test_corrupted_entry_rebuilds(tmp_path, cell, caplog, damage):
+    c = ArtifactCache(tmp_path)
+    key = cache_key(cell)
+    c.save(key, make_artifacts())
+    p = payload(tmp_path, key)
+    data = bytearray(p.read_bytes())
+    if damage == "flip":
+        data[len(data) // 2] ^= 0xFF
+        p.write_bytes(bytes(data))
+    elif damage == "truncate":
+        p.write_bytes(bytes(data[: len(data) // 3]))
+    elif damage == "manifest_garbage":
+        (tmp_path / f"{key}.json").write_text('{"format": 1, "key"')
+    else:
+        p.unlink()
+    with caplog.at_level(logging.WARNING, logger="gmam_planner.cache"):
+        assert c.load(key) is None
+    assert "unusable" in caplog.text and "rebuilt" in caplog.text
+    # the caller rebuilds and saves: the entry is good again
+    a = make_artifacts(2)
+    c.save(key, a)
+    assert_artifacts_equal(a, c.load(key))
+
+
+def test_stale_entry(tmp_path, cell, caplog, monkeypatch):
+    c = ArtifactCache(tmp_path)
+    key = cache_key(cell)
+    c.save(key, make_artifacts())
+    real = cache_mod.versions()
+    monkeypatch.setattr(cache_mod, "versions", lambda: {**real, "ompl": "9.9.9"})
+    assert cache_key(cell) != key  # a new version is a new key: a plain miss ...
+    with caplog.at_level(logging.WARNING, logger="gmam_planner.cache"):
+        assert c.load(key) is None  # ... and the old entry read under it is stale
+    assert "stale" in caplog.text
+    monkeypatch.undo()
+    m = json.loads((tmp_path / f"{key}.json").read_text())
+    m["format"] = 0
+    (tmp_path / f"{key}.json").write_text(json.dumps(m))
+    assert c.load(key) is None
+
+
+CHILD = textwrap.dedent("""
+    import os, sys, time
+    sys.path.insert(0, {test_dir!r})
+    from test_cache import make_artifacts
+    from gmam_planner.cache import ArtifactCache
+    block_at = int(sys.argv[1])
+    real_fsync, calls = os.fsync, [0]
+    def fsync(fd):
+        calls[0] += 1
+        if calls[0] == block_at:
+            open(os.path.join(sys.argv[2], "BLOCKED"), "w").close()
+            time.sleep(600)
+        real_fsync(fd)
+    os.fsync = fsync
+    ArtifactCache(sys.argv[2]).save(sys.argv[3], make_artifacts(7))
+""")
+
+
+def kill_mid_save(root: Path, key: str, block_at: int) -> None:
+    script = root.parent / "child.py"
+    script.write_text(CHILD.format(test_dir=str(Path(__file__).parent)))
+    root.mkdir(exist_ok=True)
+    proc = subprocess.Popen([sys.executable, str(script), str(block_at), str(root), key])
+    try:
+        deadline = time.time() + 60
+        while not (root / "BLOCKED").exists():
+            assert proc.poll() is None, "child exited before blocking"
+            assert time.time() < deadline
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    (root / "BLOCKED").unlink()
+
+
+def test_crash_mid_write_first_entry(tmp_path, cell):
+    root, key = tmp_path / "cache", cache_key(cell)
+    kill_mid_save(root, key, block_at=1)  # killed while writing the payload
+    assert not (root / f"{key}.json").exists()
+    assert not list(root.glob(f"{key}.*.npz"))
+    assert ArtifactCache(root).load(key) is None
+    a = make_artifacts(3)
+    ArtifactCache(root).save(key, a)
+    assert_artifacts_equal(a, ArtifactCache(root).load(key))
+
+
+@pytest.mark.parametrize("block_at", [1, 3])  # during the payload / during the manifest
+def test_crash_mid_overwrite_keeps_old_entry(tmp_path, cell, block_at):
+    root, key = tmp_path / "cache", cache_key(cell)
+    old = make_artifacts(4)
+    ArtifactCache(root).save(key, old)
+    kill_mid_save(root, key, block_at=block_at)
+    assert_artifacts_equal(old, ArtifactCache(root).load(key))
