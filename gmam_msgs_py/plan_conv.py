@@ -1,0 +1,189 @@
+"""Converters between the ROS-free plan types and the live rclpy messages.
+
+* :class:`gmam_planner.geometry.Pose` <-> ``geometry_msgs/Pose``
+* :class:`gmam_planner.plan.Plan` <-> (``gmam_msgs/ModeTransition[]``,
+  ``trajectory_msgs/JointTrajectory``, ``gmam_msgs/PlanStatistics``), the plan part of a
+  ``PlanManipulation`` response.
+
+The ``JointTrajectory`` carries the joints only: the object's poses and ``holding`` of a
+:class:`~gmam_planner.plan.Trajectory` have no field in the response.  ``plan_from_msgs`` takes
+them as optional arguments; without them ``object_poses`` is all NaN (T, 7) and ``holding``
+empty.  Bags keep them (see :mod:`gmam_planner.bag`).
+
+Numeric arrays go through ``array.array`` built from the numpy buffer (the generated setters
+accept an ``array.array`` of the right type code without per-element checks), and come back with
+``numpy.frombuffer``; every array returned is a copy that does not alias the message.
+"""
+from __future__ import annotations
+
+import array
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from gmam_planner.geometry import Pose
+from gmam_planner.plan import ModeTransition, Plan, PlanStatistics, Trajectory
+
+NS = 1_000_000_000
+
+
+# ---- arrays --------------------------------------------------------------------------------
+
+def float64_array(values) -> array.array:
+    """``array.array('d')`` from anything numpy turns into a float64 array (flattened)."""
+    out = array.array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
+
+
+def uint32_array(values) -> array.array:
+    """``array.array('I')`` (uint32) from an integer array (flattened); checks the range."""
+    a = np.asarray(values)
+    if a.size and (a.min() < 0 or a.max() > 0xFFFFFFFF):
+        raise ValueError("value out of uint32 range")
+    out = array.array("I")
+    if out.itemsize != 4:  # pragma: no cover - every Linux/x86_64 and arm64 platform has 4
+        return array.array("I", (int(v) for v in a.ravel()))
+    out.frombytes(np.ascontiguousarray(a, dtype=np.uint32).tobytes())
+    return out
+
+
+def to_numpy(values, dtype=np.float64) -> np.ndarray:
+    """A numpy copy of an ``array.array``/sequence message field."""
+    if isinstance(values, array.array):
+        return np.frombuffer(values, dtype=dtype).copy() if len(values) else np.zeros(0, dtype)
+    return np.asarray(values, dtype=dtype).copy()
+
+
+# ---- time and poses ------------------------------------------------------------------------
+
+def seconds_to_sec_nsec(t: float) -> tuple[int, int]:
+    """(sec, nanosec) with 0 <= nanosec < 1e9, rounded to the nearest nanosecond."""
+    sec, nsec = divmod(int(round(float(t) * NS)), NS)
+    return int(sec), int(nsec)
+
+
+def duration_to_msg(t: float):
+    from builtin_interfaces.msg import Duration
+    sec, nsec = seconds_to_sec_nsec(t)
+    return Duration(sec=sec, nanosec=nsec)
+
+
+def duration_from_msg(msg) -> float:
+    return msg.sec + msg.nanosec * 1e-9
+
+
+def pose_to_msg(pose: Pose):
+    from geometry_msgs.msg import Point, Quaternion
+    from geometry_msgs.msg import Pose as PoseMsg
+    p, q = pose.position, pose.orientation
+    return PoseMsg(position=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                   orientation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
+
+
+def pose_from_msg(msg) -> Pose:
+    """Core Pose from a ``geometry_msgs/Pose`` (the quaternion is normalised; a zero quaternion,
+    the ROS default, becomes the identity rotation)."""
+    p, o = msg.position, msg.orientation
+    q = np.array([o.x, o.y, o.z, o.w], dtype=float)
+    if not np.any(q):
+        q = np.array([0.0, 0.0, 0.0, 1.0])
+    return Pose.of((p.x, p.y, p.z), q)
+
+
+# ---- plan ----------------------------------------------------------------------------------
+
+def transition_to_msg(t: ModeTransition):
+    from gmam_msgs.msg import ModeTransition as Msg
+    return Msg(kind=t.kind, arms=list(t.arms), from_state=t.from_state, to_state=t.to_state,
+               start_time=duration_to_msg(t.start_time), end_time=duration_to_msg(t.end_time),
+               cost=float(t.cost), comment=t.comment)
+
+
+def transition_from_msg(msg) -> ModeTransition:
+    return ModeTransition(msg.kind, list(msg.arms), msg.from_state, msg.to_state,
+                          duration_from_msg(msg.start_time), duration_from_msg(msg.end_time),
+                          float(msg.cost), msg.comment)
+
+
+def trajectory_to_msg(traj: Trajectory, frame_id: str = "world", stamp=None):
+    """``trajectory_msgs/JointTrajectory``; ``stamp`` an optional ``builtin_interfaces/Time``
+    (zero = start now, the ROS convention)."""
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    from builtin_interfaces.msg import Duration
+    msg = JointTrajectory()
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.joint_names = list(traj.joint_names)
+    positions = np.asarray(traj.positions, dtype=np.float64)
+    times = np.asarray(traj.times, dtype=np.float64)
+    if positions.ndim != 2 or positions.shape != (len(times), len(traj.joint_names)):
+        raise ValueError(f"positions {positions.shape} do not match {len(times)} times x "
+                         f"{len(traj.joint_names)} joints")
+    ns = np.rint(times * NS).astype(np.int64)
+    secs, nsecs = np.divmod(ns, NS)
+    points = []
+    for row, s, n in zip(positions, secs.tolist(), nsecs.tolist()):
+        pt = JointTrajectoryPoint()
+        pt.positions = float64_array(row)
+        pt.time_from_start = Duration(sec=s, nanosec=n)
+        points.append(pt)
+    msg.points = points
+    return msg
+
+
+def trajectory_from_msg(msg, object_poses=None, holding: Sequence[str] | None = None) -> Trajectory:
+    names = list(msg.joint_names)
+    n = len(msg.points)
+    positions = np.empty((n, len(names)))
+    times = np.empty(n)
+    for i, pt in enumerate(msg.points):
+        if len(pt.positions) != len(names):
+            raise ValueError(f"trajectory point {i} has {len(pt.positions)} positions for {len(names)} joints")
+        positions[i] = np.frombuffer(pt.positions, dtype=np.float64) if isinstance(pt.positions, array.array) \
+            else pt.positions
+        times[i] = pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9
+    if object_poses is None:
+        object_poses = np.full((n, 7), np.nan)
+    object_poses = np.asarray(object_poses, dtype=float).reshape(-1, 7)
+    if len(object_poses) != n:
+        raise ValueError(f"{len(object_poses)} object poses for {n} trajectory points")
+    return Trajectory(names, times, positions, object_poses, list(holding or []))
+
+
+def statistics_to_msg(s: PlanStatistics):
+    from gmam_msgs.msg import PlanStatistics as Msg
+    return Msg(search_time=float(s.search_time), expansions=int(s.expansions), transitions=int(s.transitions),
+               path_duration=float(s.path_duration), collision_checks=int(s.collision_checks), method=s.method)
+
+
+def statistics_from_msg(msg) -> PlanStatistics:
+    return PlanStatistics(float(msg.search_time), int(msg.expansions), int(msg.transitions),
+                          float(msg.path_duration), int(msg.collision_checks), msg.method)
+
+
+def plan_to_msgs(plan: Plan, frame_id: str = "world"):
+    """(list of ``ModeTransition``, ``JointTrajectory``, ``PlanStatistics``) messages."""
+    return ([transition_to_msg(t) for t in plan.transitions],
+            trajectory_to_msg(plan.trajectory, frame_id), statistics_to_msg(plan.statistics))
+
+
+def plan_from_msgs(transitions: Iterable, trajectory, statistics, object_poses=None,
+                   holding: Sequence[str] | None = None) -> Plan:
+    return Plan([transition_from_msg(t) for t in transitions],
+                trajectory_from_msg(trajectory, object_poses, holding), statistics_from_msg(statistics))
+
+
+def fill_response(response, plan: Plan, frame_id: str = "world"):
+    """Set ``transitions``, ``trajectory`` and ``statistics`` of a ``PlanManipulation`` response."""
+    response.transitions, response.trajectory, response.statistics = plan_to_msgs(plan, frame_id)
+    return response
+
+
+__all__ = [
+    "duration_from_msg", "duration_to_msg", "fill_response", "float64_array", "plan_from_msgs",
+    "plan_to_msgs", "pose_from_msg", "pose_to_msg", "seconds_to_sec_nsec", "statistics_from_msg",
+    "statistics_to_msg", "to_numpy", "trajectory_from_msg", "trajectory_to_msg", "transition_from_msg",
+    "transition_to_msg", "uint32_array",
+]
