@@ -20,7 +20,6 @@ setup(
     maintainer_email="gmam@example.com",
     description="Prehensile multi-arm manipulation planning service (G_MAM, Dobson & Bekris 2015).",
     license="BSD-3-Clause",
-    tests_require=["pytest"],
     python_requires=">=3.10",
     entry_points={
         "console_scripts": [
