@@ -2,15 +2,15 @@
 
 A plan's motion is a list of :class:`MotionSegment`: waypoints over the joints of every arm
 (arms in cell order, each arm's 7 joints), the arms that hold the object along it (with their
-grasps) and, when nobody holds it, the pose where it rests.
+grasps) and the object's fixed pose, or None when the holding arm carries it.
 
 Timing model (kinematic, as in the paper): the straight joint-space piece between two
 consecutive points lasts ``max_j |dq_j| / v_max_j`` over the joints that move, at the URDF
 velocity limits; pieces follow one another.  Before timing, every piece is densified so that
 consecutive points are at most ``max_step`` (0.1 rad) apart in every joint; densifying a
 straight piece does not change its duration, so :func:`path_duration` of the raw waypoints
-equals the duration of the timed trajectory.  The object pose at every point is the resting
-pose, or follows the first holding arm's grasp.
+equals the duration of the timed trajectory.  The object pose at every point is the
+segment's fixed pose, or follows the first holding arm's grasp.
 """
 from __future__ import annotations
 
@@ -32,8 +32,9 @@ ObjectFromGrasp = Callable[[str, np.ndarray, Pose], Pose]
 @dataclass
 class MotionSegment:
     """Waypoints ``positions`` (N, J) of all joints; ``holding`` arm -> grasp (gripper in the
-    object frame) for the arms that hold the object throughout; ``object_pose`` the resting
-    pose when ``holding`` is empty (ignored otherwise)."""
+    object frame) for the arms that hold the object throughout; ``object_pose`` the object's
+    fixed pose along the segment (resting, or held still by arms that do not move), or None
+    when it moves with the first holding arm (which then carries it)."""
 
     positions: np.ndarray
     holding: dict[str, Pose] = field(default_factory=dict)
@@ -108,7 +109,9 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
         dense = densify(w, max_step)
         durations = piece_durations(dense, vmax)
         label = holder_label(seg.holding, arms)
-        carrier = next((a for a in arms if a in seg.holding), None)
+        carrier = None
+        if seg.object_pose is None:
+            carrier = next((a for a in arms if a in seg.holding), None)
         start = 0
         if points and np.allclose(points[-1], dense[0], atol=1e-9):
             start = 1  # shared boundary point

@@ -61,7 +61,7 @@ def test_segments_in_sequence_with_object_and_holder():
 
     rest = Pose.of((1.0, 2.0, 3.0))
     traj = time_parameterize([MotionSegment(np.array([a, b]), {}, rest),
-                              MotionSegment(np.array([b, c]), {"right": grasp})],
+                              MotionSegment(np.array([b, c]), {"right": grasp}, None)],
                              ARMS, NAMES, VMAX, object_from_grasp)
     assert traj.duration == pytest.approx(1.0)
     assert len(traj.holding) == len(traj.times) == len(traj.object_poses)
