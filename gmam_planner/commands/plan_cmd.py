@@ -1,0 +1,81 @@
+"""gmam plan: a ROS client of /gmam/plan_manipulation that prints the plan summary."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..params import ParameterError
+
+
+def _values(text: str, name: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ParameterError(name, text, "expected comma-separated numbers, e.g. 0.7,0.3,0.95") from None
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", metavar="FILE", help="cell parameters file (checked before calling)")
+    p.add_argument("--start", required=True, help="object start: x,y,z | x,y,z,yaw | x,y,z,qx,qy,qz,qw")
+    p.add_argument("--goal", required=True, help="object goal, same forms as --start")
+    p.add_argument("--method", default="gmam", help="gmam (default) or random_mmp")
+    p.add_argument("--timeout", type=float, default=0.0, help="search time limit in s (0 = node default)")
+    p.add_argument("--tolerance", type=float, default=0.0, help="goal tolerance in m (0 = node default)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--record", action="store_true", help="write the solution to an MCAP bag")
+    p.add_argument("--wait", type=float, default=120.0, help="seconds to wait for the service")
+    p.add_argument("--json", action="store_true", help="print the response summary as JSON")
+
+
+def summary(res) -> dict:
+    s = res.statistics
+    return {
+        "success": res.success, "status": res.status, "message": res.message, "bag_path": res.bag_path,
+        "statistics": {"search_time": s.search_time, "expansions": s.expansions, "transitions": s.transitions,
+                       "path_duration": s.path_duration, "collision_checks": s.collision_checks, "method": s.method},
+        "transitions": [{"kind": t.kind, "arms": list(t.arms), "from": t.from_state, "to": t.to_state,
+                         "start": t.start_time.sec + t.start_time.nanosec * 1e-9,
+                         "end": t.end_time.sec + t.end_time.nanosec * 1e-9, "comment": t.comment}
+                        for t in res.transitions],
+        "trajectory_points": len(res.trajectory.points),
+    }
+
+
+def print_summary(out: dict) -> None:
+    print(f"{'OK' if out['success'] else 'FAILED'} (status {out['status']}): {out['message']}")
+    for i, t in enumerate(out["transitions"], 1):
+        print(f"  {i:2d}. {t['kind']:<8} {'+'.join(t['arms']):<16} {t['from']:>14} -> {t['to']:<14} "
+              f"{t['start']:7.2f}-{t['end']:7.2f} s  {t['comment']}")
+    s = out["statistics"]
+    if out["success"]:
+        print(f"  search {s['search_time']:.2f} s, {s['expansions']} expansions, {s['transitions']} transitions, "
+              f"path duration {s['path_duration']:.2f} s, {out['trajectory_points']} trajectory points")
+    if out["bag_path"]:
+        print(f"  bag: {out['bag_path']}")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.params:
+        from ..cell import load_cell
+        load_cell(args.params, require_geometry=True)
+    from ..ros_client import PlanClient, make_request, pose_from_values
+    try:
+        start = pose_from_values(_values(args.start, "--start"))
+        goal = pose_from_values(_values(args.goal, "--goal"))
+    except ValueError as exc:
+        raise ParameterError("--start/--goal", f"{args.start} / {args.goal}", str(exc)) from None
+    client = PlanClient()
+    try:
+        if not client.wait(args.wait):
+            print(f"gmam plan: service {client.client.srv_name} not available after {args.wait:.0f} s")
+            return 1
+        request = make_request(start, goal, args.method, args.timeout, args.seed, args.record, args.tolerance)
+        res = client.call_ready(request, args.wait + max(args.timeout, 60.0))
+        if res is None:
+            print("gmam plan: no response")
+            return 1
+        out = summary(res)
+        print(json.dumps(out)) if args.json else print_summary(out)
+        return 0 if res.success else 1
+    finally:
+        client.close()

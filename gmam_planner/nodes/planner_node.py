@@ -1,0 +1,127 @@
+"""planner_node: answers /gmam/plan_manipulation with G_MAM search (or Random-MMP).
+
+Takes the automaton from graph_node (``/gmam/automaton``) and the roadmaps, heuristic and
+primitives from preprocessing_node (``/gmam/roadmaps``, ``/gmam/heuristic``,
+``/gmam/artifacts``), all latched; it never recomputes them.  Requests are served one at a
+time (a single-threaded executor queues concurrent calls).  With ``record`` the solution is
+written as an MCAP rosbag2 under the cell's ``planner.bag_dir``, which clients cannot change.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from rclpy.node import Node
+
+from gmam_msgs.msg import Artifacts as ArtifactsMsg
+from gmam_msgs.msg import Automaton as AutomatonMsg
+from gmam_msgs.msg import Heuristic as HeuristicMsg
+from gmam_msgs.msg import RoadmapArray
+from gmam_msgs.srv import PlanManipulation
+from gmam_msgs_py.artifacts_conv import artifacts_from_msgs
+from gmam_msgs_py.automaton_conv import automaton_from_msg
+from gmam_msgs_py.plan_conv import fill_response
+
+from ..bag import write_plan_bag
+from ..geometry import Pose
+from ..planner import Planner, PlanningRequest, Status
+from ..ros_params import load_node_cell
+from ..workcell import Workcell
+from .common import LATCHED, run_node
+from .graph_node import AUTOMATON_TOPIC
+from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
+
+PLAN_SERVICE = "/gmam/plan_manipulation"
+_INPUTS = {"automaton": AUTOMATON_TOPIC, "artifacts": ARTIFACTS_TOPIC, "roadmaps": ROADMAPS_TOPIC,
+           "heuristic": HEURISTIC_TOPIC}
+
+
+def raw_pose(msg) -> Pose:
+    """The request's pose exactly as sent (not normalised), so the planner can reject it."""
+    p, o = msg.position, msg.orientation
+    return Pose(np.array([p.x, p.y, p.z], dtype=float), np.array([o.x, o.y, o.z, o.w], dtype=float))
+
+
+class PlannerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("planner_node")
+        self.cell = load_node_cell(self, require_geometry=True)
+        self.workcell = Workcell(self.cell)
+        self.bag_dir = Path(self.cell.planner.bag_dir).expanduser()
+        self._received: dict[str, object] = {}
+        self.planner: Planner | None = None
+        for key, (msg_type, topic) in {
+            "automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (ArtifactsMsg, ARTIFACTS_TOPIC),
+            "roadmaps": (RoadmapArray, ROADMAPS_TOPIC), "heuristic": (HeuristicMsg, HEURISTIC_TOPIC),
+        }.items():
+            self.create_subscription(msg_type, topic, lambda m, k=key: self._receive(k, m), LATCHED)
+        self.create_service(PlanManipulation, PLAN_SERVICE, self._serve)
+        self._wait_timer = self.create_timer(5.0, self._log_waiting)
+        self.get_logger().info(f"cell '{self.cell.name}': waiting for {', '.join(_INPUTS.values())}")
+
+    def _log_waiting(self) -> None:
+        missing = [t for k, t in _INPUTS.items() if k not in self._received]
+        if missing:
+            self.get_logger().info(f"still waiting for {', '.join(missing)}")
+        else:
+            self._wait_timer.cancel()
+
+    def _receive(self, key: str, msg) -> None:
+        self._received[key] = msg
+        if len(self._received) < len(_INPUTS):
+            return
+        try:
+            artifacts = artifacts_from_msgs(self._received["artifacts"], self._received["roadmaps"],
+                                            self._received["heuristic"])
+        except ValueError as exc:
+            self.get_logger().error(f"inconsistent preprocessing artifacts: {exc}")
+            return
+        if artifacts.cell_hash != self.cell.digest():
+            self.get_logger().error("preprocessing artifacts are for a different cell file; ignoring them")
+            return
+        automaton = automaton_from_msg(self._received["automaton"])
+        self.planner = Planner(self.cell, self.workcell, automaton, artifacts)
+        self.get_logger().info(
+            f"ready: {len(artifacts.stable_poses)} stable poses, {len(artifacts.handoffs)} handoffs, "
+            f"roadmaps {', '.join(f'{a}={len(r.vertices)}' for a, r in artifacts.roadmaps.items())}; "
+            f"serving {PLAN_SERVICE}")
+
+    def _serve(self, req: PlanManipulation.Request, res: PlanManipulation.Response) -> PlanManipulation.Response:
+        if self.planner is None:
+            res.success, res.status = False, PlanManipulation.Response.NOT_READY
+            res.message = "planner not ready: waiting for " + ", ".join(
+                t for k, t in _INPUTS.items() if k not in self._received)
+            return res
+        request = PlanningRequest(
+            object_start=raw_pose(req.object_start), object_goal=raw_pose(req.object_goal),
+            goal_tolerance=req.goal_tolerance, method=req.method or "gmam", timeout=req.timeout, seed=req.seed)
+        t0 = time.monotonic()
+        try:
+            result = self.planner.plan(request)
+        except Exception as exc:  # noqa: BLE001 - the node must keep serving
+            self.get_logger().error(f"planning failed: {exc!r}")
+            res.success, res.status, res.message = False, PlanManipulation.Response.INTERNAL_ERROR, f"internal error: {exc}"
+            return res
+        res.status, res.message = int(result.status), result.message
+        res.success = result.status == Status.SUCCESS
+        if result.plan is not None:
+            fill_response(res, result.plan)
+            if req.record and res.success:
+                try:
+                    res.bag_path = str(write_plan_bag(self.bag_dir, time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}", request, result.plan,
+                                                      self.workcell.robot_descriptions()))
+                except OSError as exc:
+                    res.message += f"; bag not written: {exc}"
+        self.get_logger().info(f"{request.method} request (seed {req.seed}): {res.message} "
+                               f"[{time.monotonic() - t0:.2f} s]")
+        return res
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PlannerNode, "planner_node", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
