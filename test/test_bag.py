@@ -1,0 +1,288 @@
+"""MCAP rosbag2 recording of plans (gmam_planner.bag) and its replay (gmam_planner.replay)."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gmam_planner import bag
+from gmam_planner.geometry import Pose, yaw_quat
+from gmam_planner.plan import ModeTransition, Plan, PlanStatistics, Trajectory
+
+ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
+JOINTS = ([f"baxter_a/left_{j}" for j in ARM_JOINTS] + [f"baxter_a/right_{j}" for j in ARM_JOINTS]
+          + [f"baxter_b/left_{j}" for j in ARM_JOINTS])
+URDF = {"baxter_a": "<robot name='baxter'><link name='base'/></robot>",
+        "baxter_b": "<robot name='baxter'><link name='base'/><!-- b --></robot>"}
+REQUEST = {"object_start": Pose.of((0.6, 0.2, 0.8), yaw_quat(0.5)), "object_goal": [0.7, -0.3, 0.8, 0, 0, 0, 1],
+           "goal_tolerance": 0.05, "method": "gmam", "timeout": 30.0, "seed": 7}
+
+
+def make_plan(duration=1.3, n=14, seed=0) -> Plan:
+    """A short real plan: 21 joints of two robots, the object resting then carried."""
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, duration, n)
+    positions = np.cumsum(rng.uniform(-0.1, 0.1, (n, len(JOINTS))), axis=0)
+    obj = np.zeros((n, 7))
+    half = n // 2
+    obj[:, 0] = np.concatenate([np.full(half, 0.6), np.linspace(0.6, 0.9, n - half)])
+    obj[:, 2] = 0.8
+    obj[:, 3:] = [yaw_quat(y) for y in np.linspace(0.0, 0.8, n)]
+    holding = [""] * half + ["a"] * (n - half)
+    mid = float(times[half])
+    transitions = [ModeTransition("move", ["a", "b", "c"], "b", "a", 0.0, mid, 1.25, "reach grasp"),
+                   ModeTransition("transfer", ["a"], "a", "a", mid, duration, 0.5, "carry")]
+    return Plan(transitions, Trajectory(JOINTS, times, positions, obj, holding),
+                PlanStatistics(0.12, 33, 2, duration, 4242, "gmam"))
+
+
+@pytest.fixture()
+def written(tmp_path):
+    plan = make_plan()
+    path = bag.write_plan_bag(tmp_path, "plan_1", REQUEST, plan, URDF, joint_state_rate=20.0)
+    return tmp_path, path, plan
+
+
+# ---- rosbags -------------------------------------------------------------------------------
+
+def test_round_trip_rosbags(written):
+    directory, path, plan = written
+    assert path == directory / "plan_1" and (path / "metadata.yaml").is_file()
+    assert [p.name for p in directory.iterdir()] == ["plan_1"]  # no temporaries left
+    request, back = bag.read_plan_bag(path)
+    np.testing.assert_array_equal(back.trajectory.positions, plan.trajectory.positions)
+    np.testing.assert_allclose(back.trajectory.times, plan.trajectory.times, atol=1e-9)
+    np.testing.assert_allclose(back.trajectory.object_poses, plan.trajectory.object_poses, atol=1e-15)
+    assert back.trajectory.joint_names == JOINTS
+    assert back.trajectory.holding == plan.trajectory.holding
+    assert back.statistics == plan.statistics
+    assert [(t.kind, t.arms, t.from_state, t.to_state, t.cost, t.comment) for t in back.transitions] == \
+        [(t.kind, t.arms, t.from_state, t.to_state, t.cost, t.comment) for t in plan.transitions]
+    for a, b in zip(back.transitions, plan.transitions):
+        assert a.start_time == pytest.approx(b.start_time, abs=1e-9)
+        assert a.end_time == pytest.approx(b.end_time, abs=1e-9)
+    assert request["seed"] == 7 and request["method"] == "gmam" and request["timeout"] == 30.0
+    np.testing.assert_allclose(request["object_start"].position, REQUEST["object_start"].position)
+    np.testing.assert_allclose(request["object_goal"].position, [0.7, -0.3, 0.8])
+
+
+def test_topics_timing_and_joint_states(written):
+    _, path, plan = written
+    msgs = list(bag.read_messages(path))
+    by_topic: dict[str, list] = {}
+    for topic, ns, _, msg in msgs:
+        by_topic.setdefault(topic, []).append((ns, msg))
+    assert set(by_topic) == {"/gmam/request", "/gmam/statistics", "/gmam/trajectory", "/gmam/object_trajectory",
+                             "/gmam/transitions", "/joint_states", "/baxter_a/joint_states",
+                             "/baxter_b/joint_states", "/tf", "/robot_description",
+                             "/baxter_a/robot_description", "/baxter_b/robot_description"}
+    stamps = [ns for _, ns, _, _ in msgs]
+    assert stamps == sorted(stamps) and stamps[0] == bag.BASE_TIME_NS
+    # transitions at their start time
+    assert [ns - bag.BASE_TIME_NS for ns, _ in by_topic["/gmam/transitions"]] == \
+        [round(t.start_time * 1e9) for t in plan.transitions]
+    # joint states: 0, 0.05 ... 1.25 and the end 1.3 -> 27 samples, interpolated linearly
+    js = by_topic["/joint_states"]
+    t = np.array([(ns - bag.BASE_TIME_NS) * 1e-9 for ns, _ in js])
+    np.testing.assert_allclose(t, np.append(np.arange(26) * 0.05, 1.3), atol=1e-9)
+    for ns, m in js:
+        assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == ns
+        assert list(m.name) == JOINTS
+    pos = np.array([m.position for _, m in js])
+    for j in (0, 9, 20):
+        np.testing.assert_allclose(pos[:, j], np.interp(t, plan.trajectory.times, plan.trajectory.positions[:, j]),
+                                   atol=1e-12)
+    # per robot: URDF names, same values
+    a = by_topic["/baxter_a/joint_states"]
+    assert list(a[0][1].name) == [f"left_{j}" for j in ARM_JOINTS] + [f"right_{j}" for j in ARM_JOINTS]
+    b = by_topic["/baxter_b/joint_states"]
+    assert list(b[0][1].name) == [f"left_{j}" for j in ARM_JOINTS]
+    np.testing.assert_array_equal(np.array([m.position for _, m in b]), pos[:, 14:])
+    # tf: world -> object, at the same samples; at the end the object's last pose
+    tf = by_topic["/tf"]
+    assert len(tf) == len(js)
+    last = tf[-1][1].transforms[0]
+    assert (last.header.frame_id, last.child_frame_id) == ("world", "object")
+    assert last.transform.translation.x == pytest.approx(0.9)
+    # robot descriptions: one per robot, the first also on /robot_description
+    assert by_topic["/robot_description"][0][1].data == URDF["baxter_a"]
+    assert by_topic["/baxter_b/robot_description"][0][1].data == URDF["baxter_b"]
+
+
+def test_robot_description_is_transient_local(written):
+    from ruamel.yaml import YAML
+    meta = YAML(typ="safe").load((written[1] / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    qos = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
+           for t in meta["topics_with_message_count"]}
+    for topic in ("/robot_description", "/baxter_a/robot_description"):
+        assert qos[topic][0]["durability"] == "transient_local"
+        assert qos[topic][0]["reliability"] == "reliable"
+    assert qos["/joint_states"][0]["durability"] == "volatile"
+    assert meta["storage_identifier"] == "mcap" and meta["version"] == 9
+    assert meta["custom_data"]["gmam.format"] == "1"
+
+
+def test_reproducible(tmp_path):
+    plan = make_plan()
+    a = bag.write_plan_bag(tmp_path / "1", "same", REQUEST, plan, URDF)
+    b = bag.write_plan_bag(tmp_path / "2", "same", REQUEST, plan, URDF)
+    assert (a / "same.mcap").read_bytes() == (b / "same.mcap").read_bytes()
+    assert (a / "metadata.yaml").read_text() == (b / "metadata.yaml").read_text()
+
+
+def test_existing_name_refused(written):
+    directory, path, plan = written
+    with pytest.raises(FileExistsError):
+        bag.write_plan_bag(directory, "plan_1", REQUEST, plan)
+    assert bag.read_plan_bag(path)[1].trajectory.joint_names == JOINTS
+
+
+def test_typestore_hashes_match_rosidl():
+    """The typestore is built from the same .msg text: its RIHS01 hashes equal rosidl's."""
+    from gmam_msgs_py.typestore import typestore
+    share = Path(sys.prefix) / "share" / "gmam_msgs"
+    if not share.is_dir():
+        pytest.skip("gmam_msgs is not built into this environment")
+    ts = typestore()
+    checked = 0
+    for js in list((share / "msg").glob("*.json")) + list((share / "srv").glob("*.json")):
+        for entry in json.loads(js.read_text()).get("type_hashes", []):
+            name = entry["type_name"]
+            if name.startswith("gmam_msgs/") and name in ts.types:
+                assert ts.hash_rihs01(name) == entry["hash_string"], name
+                checked += 1
+    assert checked >= 14
+
+
+# ---- mcap + mcap_ros2 ----------------------------------------------------------------------
+
+def test_read_with_mcap_ros2(written):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    _, path, plan = written
+    files = list(path.glob("*.mcap"))
+    assert len(files) == 1
+    with files[0].open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        topics = {}
+        for schema, channel, message, decoded in reader.iter_decoded_messages(
+                topics=["/gmam/trajectory", "/gmam/transitions", "/joint_states", "/robot_description"]):
+            topics.setdefault(channel.topic, []).append((message.log_time, decoded, schema.name))
+    (log_time, traj, schema_name), = topics["/gmam/trajectory"]
+    assert schema_name == "trajectory_msgs/msg/JointTrajectory" and log_time == bag.BASE_TIME_NS
+    assert list(traj.joint_names) == JOINTS
+    np.testing.assert_array_equal(np.array([p.positions for p in traj.points]), plan.trajectory.positions)
+    np.testing.assert_allclose([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in traj.points],
+                               plan.trajectory.times, atol=1e-9)
+    assert [m.kind for _, m, _ in topics["/gmam/transitions"]] == ["move", "transfer"]
+    assert topics["/gmam/transitions"][1][1].start_time.nanosec == round(plan.transitions[1].start_time * 1e9)
+    assert len(topics["/joint_states"]) == 27
+    assert topics["/robot_description"][0][1].data == URDF["baxter_a"]
+
+
+# ---- atomicity and names -------------------------------------------------------------------
+
+def test_exception_mid_write_leaves_nothing(tmp_path, monkeypatch):
+    calls = {"n": 0}
+    real = bag._Builder.serialize
+
+    def failing(self, msg):
+        calls["n"] += 1
+        if calls["n"] == 40:
+            raise RuntimeError("disk on fire")
+        return real(self, msg)
+
+    monkeypatch.setattr(bag._Builder, "serialize", failing)
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        bag.write_plan_bag(tmp_path, "broken", REQUEST, make_plan(), URDF)
+    assert calls["n"] == 40
+    assert list(tmp_path.iterdir()) == []
+    assert bag.list_bags(tmp_path) == []
+
+
+def test_killed_writer_leaves_no_bag_and_is_cleaned(tmp_path):
+    """A writer killed (SIGKILL) mid-write leaves only a dot temporary; the next write removes it."""
+    script = textwrap.dedent(f"""
+        import sys, time
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_bag import make_plan, REQUEST, URDF
+        from gmam_planner import bag
+        real = bag._Builder.serialize
+        n = [0]
+        def slow(self, msg):
+            n[0] += 1
+            if n[0] == 30:
+                print("WRITING", flush=True)
+                time.sleep(60)
+            return real(self, msg)
+        bag._Builder.serialize = slow
+        bag.write_plan_bag(sys.argv[1], "victim", REQUEST, make_plan(), URDF)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "WRITING"
+        temps = [p for p in tmp_path.iterdir() if p.name.startswith(bag.TMP_PREFIX)]
+        assert len(temps) == 1 and (temps[0] / "victim" / "victim.mcap").exists()
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    assert not (tmp_path / "victim").exists() and bag.list_bags(tmp_path) == []
+    bag.write_plan_bag(tmp_path, "next", REQUEST, make_plan(), URDF)
+    assert [p.name for p in tmp_path.iterdir()] == ["next"]
+    assert bag.list_bags(tmp_path) == [tmp_path / "next"]
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("run-1_a.b", "run-1_a.b"),
+    ("../evil", "_evil"),
+    ("../../etc/passwd", "_.._etc_passwd"),
+    ("/abs/path", "_abs_path"),
+    ("a/b", "a_b"),
+    ("a\\b", "a_b"),
+    (".hidden", "hidden"),
+    ("sp ace\x00nul", "sp_ace_nul"),
+    ("x" * 300, "x" * 128),
+])
+def test_sanitize(name, expected):
+    assert bag.sanitize_bag_name(name) == expected
+
+
+@pytest.mark.parametrize("name", ["", "..", ".", "///", " ", "._-"])
+def test_sanitize_rejects(name):
+    with pytest.raises(ValueError):
+        bag.sanitize_bag_name(name)
+
+
+def test_client_names_stay_inside(tmp_path):
+    inner = tmp_path / "bags"
+    plan = make_plan(n=3)
+    for name in ("../escape", "/tmp/abs", "a/../../b", "..\\x"):
+        p = bag.write_plan_bag(inner, name, REQUEST, plan)
+        assert p.parent == inner and p.is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bags"]
+    assert len(bag.list_bags(inner)) == 4
+    with pytest.raises(ValueError):
+        bag.write_plan_bag(inner, "..", REQUEST, plan)
+
+
+def test_invalid_plans_refused(tmp_path):
+    plan = make_plan()
+    plan.trajectory.positions = plan.trajectory.positions[:, :5]
+    with pytest.raises(bag.BagError):
+        bag.write_plan_bag(tmp_path, "bad", REQUEST, plan)
+    with pytest.raises(bag.BagError, match="robot name"):
+        bag.write_plan_bag(tmp_path, "bad2", REQUEST, make_plan(), {"bad name": "<robot/>"})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_single_point_plan(tmp_path):
+    plan = make_plan(n=1)
+    _, back = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "one", REQUEST, plan))
+    np.testing.assert_array_equal(back.trajectory.positions, plan.trajectory.positions)
