@@ -286,3 +286,149 @@ def test_single_point_plan(tmp_path):
     plan = make_plan(n=1)
     _, back = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "one", REQUEST, plan))
     np.testing.assert_array_equal(back.trajectory.positions, plan.trajectory.positions)
+
+
+# ---- replay --------------------------------------------------------------------------------
+
+SUBSCRIBER = textwrap.dedent("""
+    import json, sys, time
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from geometry_msgs.msg import PoseStamped
+    from std_msgs.msg import String
+    from gmam_msgs.msg import ModeTransition
+    expected, timeout = int(sys.argv[1]), float(sys.argv[2])
+    rclpy.init()
+    node = rclpy.create_node("replay_probe")
+    got = {"js": [], "robot": [], "pose": 0, "desc": [], "transitions": []}
+    node.create_subscription(JointState, "/joint_states",
+        lambda m: got["js"].append((time.monotonic(), list(m.name), list(m.position))), 50)
+    node.create_subscription(JointState, "/baxter_b/joint_states", lambda m: got["robot"].append(list(m.name)), 50)
+    node.create_subscription(PoseStamped, "/gmam/object_pose", lambda m: got.__setitem__("pose", got["pose"] + 1), 50)
+    node.create_subscription(ModeTransition, "/gmam/transitions",
+        lambda m: got["transitions"].append((time.monotonic(), m.kind)), 10)
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(String, "/robot_description", lambda m: got["desc"].append(m.data), latched)
+    print("READY", flush=True)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and len(got["js"]) < expected:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    for _ in range(10):  # drain what is in flight on the other topics
+        rclpy.spin_once(node, timeout_sec=0.02)
+    print(json.dumps(got), flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+""")
+
+
+def test_replay_to_subscriber_in_another_process(written, monkeypatch):
+    pytest.importorskip("rclpy")
+    pytest.importorskip("gmam_msgs.msg")
+    from gmam_planner.replay import replay_bag
+
+    _, path, plan = written
+    env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 100), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(k, env[k])
+    proc = subprocess.Popen([sys.executable, "-c", SUBSCRIBER, "27", "15"], stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        assert proc.stdout.readline().strip() == "READY"
+        t0 = time.monotonic()
+        counts = replay_bag(path, rate=1.0, wait_for_subscribers=10.0, linger=0.3)
+        replay_time = time.monotonic() - t0
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+    got = json.loads(out.strip().splitlines()[-1])
+    assert counts["/joint_states"] == 27 and counts["/gmam/object_pose"] == 27
+    assert "/tf" not in counts and counts["/robot_description"] == 1
+    js = got["js"]
+    assert len(js) >= 25, f"received {len(js)} of 27 joint states"
+    assert js[0][1] == JOINTS
+    # the last sample is the last trajectory point
+    np.testing.assert_allclose(js[-1][2], plan.trajectory.positions[-1], atol=1e-12)
+    # timing roughly preserved: 1.3 s of plan over the received span, 0.05 s steps
+    span = js[-1][0] - js[0][0]
+    assert 1.0 < span < 2.0, span
+    assert replay_time < 1.3 + 10.0
+    steps = np.diff([t for t, _, _ in js])
+    assert 0.03 < float(np.median(steps)) < 0.08
+    assert got["robot"] and got["robot"][0] == [f"left_{j}" for j in ARM_JOINTS]
+    assert got["pose"] >= 20
+    assert got["desc"] == [URDF["baxter_a"]]
+    kinds = [k for _, k in got["transitions"]]
+    assert kinds == ["move", "transfer"]
+    # the second transition arrives about its start time (0.6 s) after the first
+    dt = got["transitions"][1][0] - got["transitions"][0][0]
+    assert 0.3 < dt < 1.0, dt
+
+
+def test_replay_rejects_bad_rate(written):
+    from gmam_planner.replay import replay_bag
+    with pytest.raises(ValueError):
+        replay_bag(written[1], rate=0.0)
+
+
+class FakeWorkcell:
+    """Records what render_bag asks for (the real Workcell takes seconds to load)."""
+
+    def __init__(self):
+        from gmam_planner.cell import cell_from_params
+        self.cell = cell_from_params({"arms": ["a_left", "b_left", "c"], "k": 1})
+        self.calls = []
+
+    def joint_names(self, arm):
+        robot, side = {"a_left": ("baxter_a", "left"), "b_left": ("baxter_b", "left"), "c": ("nobody", "left")}[arm]
+        return [f"{robot}/{side}_{j}" for j in ARM_JOINTS]
+
+    def set_object_pose(self, pose):
+        pass
+
+    def render_frame(self, configs, object_pose, width, height, camera=None):
+        self.calls.append(({k: np.array(v) for k, v in configs.items()}, object_pose))
+        return np.full((height, width, 3), 10 * len(self.calls), dtype=np.uint8)
+
+
+def test_render_bag_frame_selection(written):
+    PIL = pytest.importorskip("PIL.Image")
+    from gmam_planner.replay import render_bag
+    directory, path, plan = written
+    fake = FakeWorkcell()
+    gif = render_bag(path, directory / "x.gif", fake, fps=4, width=8, height=6)
+    with PIL.open(gif) as img:
+        assert img.n_frames == 7 and img.info["duration"] == 250  # 0 .. 1.25 and 1.3
+    assert len(fake.calls) == 7 and set(fake.calls[0][0]) == {"a_left", "b_left"}  # "c" is not in the bag
+    first, last = fake.calls[0], fake.calls[-1]
+    np.testing.assert_allclose(first[0]["a_left"], plan.trajectory.positions[0, :7])
+    np.testing.assert_allclose(last[0]["b_left"], plan.trajectory.positions[-1, 14:])
+    np.testing.assert_allclose(last[1].position, plan.trajectory.object_poses[-1, :3])
+
+
+def test_render_bag_gif_and_frames(written):
+    """The real pybullet workcell (slow: loads two Baxters)."""
+    pytest.importorskip("pybullet")
+    PIL = pytest.importorskip("PIL.Image")
+    cell_file = Path(__file__).resolve().parent.parent / "config" / "table.yaml"
+    if not cell_file.is_file():
+        pytest.skip("config/table.yaml not present")
+    from gmam_planner.cell import load_cell
+    from gmam_planner.replay import render_bag
+    from gmam_planner.workcell import Workcell, WorkcellError
+    try:
+        wc = Workcell(load_cell(cell_file, require_geometry=True))
+    except (WorkcellError, FileNotFoundError) as exc:
+        pytest.skip(f"no Baxter workcell here: {exc}")
+    directory, path, plan = written
+    try:
+        gif = render_bag(path, directory / "anim.gif", wc, fps=2, width=64, height=48)
+        with PIL.open(gif) as img:
+            assert img.size == (64, 48) and img.n_frames == 4  # 0, 0.5, 1.0 and the end 1.3
+        # the workcell ends at the bag's last joint state
+        np.testing.assert_allclose(wc.config("b_left"), plan.trajectory.positions[-1, 14:], atol=1e-9)
+        frames = render_bag(path, directory / "frames", wc, fps=5, width=32, height=24, max_frames=1)
+        assert sorted(p.name for p in frames.iterdir()) == ["frame_0000.png"]
+    finally:
+        wc.close()

@@ -1,0 +1,298 @@
+"""Replay a recorded plan bag on ROS topics, or render it to an animation without a display.
+
+:func:`replay_bag` republishes a bag written by :mod:`gmam_planner.bag` with its original
+timing (scaled by ``rate``): ``/joint_states``, ``/<robot>/joint_states``, ``/gmam/trajectory``,
+``/gmam/transitions``, ``/gmam/request``, ``/gmam/statistics``, ``/gmam/object_trajectory`` and
+the robot descriptions (``/robot_description``, ``/<robot>/robot_description``, transient local
+as recorded in the bag's offered QoS profiles, so late subscribers such as
+robot_state_publisher still get them while the replaying node lives).
+
+The pip wheels of ROS 2 Jazzy ship no ``tf2_msgs`` Python package, so ``/tf`` cannot be
+republished from Python here: the object's pose (the bag's ``/tf`` ``world`` -> ``object``) is
+published as ``geometry_msgs/PoseStamped`` on ``/gmam/object_pose`` instead.  The ``/tf``
+topic stays in the bag for Foxglove (or ``ros2 bag play`` on a full ROS install).
+
+Messages with a ``header`` are re-stamped with the replaying node's clock by default
+(``restamp=True``), so live consumers (TF buffers, robot_state_publisher) do not drop them as
+being from 2025; with ``restamp=False`` the recorded bytes go out untouched.
+
+:func:`render_bag` draws the recorded joint states (and the object) in the pybullet workcell
+of a cell and writes an animated GIF (Pillow) or numbered PNG frames.
+
+Both are also reachable as ``python -m gmam_planner.replay {replay,render} BAG ...``.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import threading
+import time
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from . import bag as _bag
+
+OBJECT_POSE_TOPIC = "/gmam/object_pose"
+
+
+def _message_class(msgtype: str):
+    """The rclpy class of ``pkg/msg/Name``, or None when that Python package is missing."""
+    pkg, kind, name = msgtype.split("/")
+    try:
+        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    except (ImportError, AttributeError):
+        return None
+
+
+def _qos_of(connection):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rosbags.interfaces import QosDurability, QosReliability
+    profiles = list(getattr(connection.ext, "offered_qos_profiles", []) or [])
+    latched = any(p.durability == QosDurability.TRANSIENT_LOCAL for p in profiles)
+    best_effort = profiles and all(p.reliability == QosReliability.BEST_EFFORT for p in profiles)
+    return QoSProfile(depth=1 if latched else 10,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE)
+
+
+def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True,
+               wait_for_subscribers: float = 0.0, wait_topics: Iterable[str] = ("/joint_states",),
+               topics: Iterable[str] | None = None, linger: float = 0.0,
+               stop: threading.Event | None = None) -> dict[str, int]:
+    """Publish the bag's messages with their recorded spacing divided by ``rate``.
+
+    ``node``: an rclpy node to publish from (its context must be initialised); without one, a
+    node ``gmam_replay`` is made in a private context and destroyed at the end.
+    ``wait_for_subscribers``: wait up to that many seconds until every topic of ``wait_topics``
+    has a subscriber (DDS discovery takes a moment; without it the first messages may reach
+    nobody).  ``topics``: replay only these.  ``linger``: keep the node (and so the transient
+    local descriptions) alive that long after the last message.  ``stop``: an Event that ends
+    the replay early.  ``rate=float('inf')`` publishes as fast as possible.  Returns the count
+    of messages published per topic.
+    """
+    from rclpy.serialization import deserialize_message
+    from rosbags.rosbag2 import Reader
+
+    if not rate > 0:
+        raise ValueError(f"rate must be > 0, got {rate}")
+    path = Path(path)
+    own_context = None
+    if node is None:
+        import rclpy
+        own_context = rclpy.context.Context()
+        rclpy.init(context=own_context)
+        node = rclpy.create_node("gmam_replay", context=own_context)
+    wanted = set(topics) if topics is not None else None
+    counts: dict[str, int] = {}
+    try:
+        from geometry_msgs.msg import PoseStamped
+
+        from gmam_msgs_py.typestore import typestore
+        ts = typestore()
+        with Reader(path) as reader:
+            publishers, classes, skipped = {}, {}, []
+            tf_conn = []
+            for conn in reader.connections:
+                if wanted is not None and conn.topic not in wanted and not (
+                        conn.topic == _bag.TOPIC_TF and OBJECT_POSE_TOPIC in wanted):
+                    continue
+                cls = _message_class(conn.msgtype)
+                if conn.topic == _bag.TOPIC_TF:
+                    tf_conn.append(conn)
+                    if OBJECT_POSE_TOPIC not in publishers:
+                        publishers[OBJECT_POSE_TOPIC] = node.create_publisher(PoseStamped, OBJECT_POSE_TOPIC, 10)
+                    continue
+                if cls is None:
+                    skipped.append(conn.topic)
+                    continue
+                classes[conn.id] = cls
+                if conn.topic not in publishers:
+                    publishers[conn.topic] = node.create_publisher(cls, conn.topic, _qos_of(conn))
+            if skipped:
+                node.get_logger().warning(f"no Python message package for {', '.join(sorted(skipped))}: not replayed")
+
+            deadline = time.monotonic() + wait_for_subscribers
+            for topic in wait_topics if wait_for_subscribers > 0 else ():
+                pub = publishers.get(topic)
+                while pub is not None and pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                    time.sleep(0.01)
+
+            conns = [c for c in reader.connections if c.id in classes] + tf_conn
+            stamped = {cid for cid, cls in classes.items() if "header" in cls.get_fields_and_field_types()}
+            clock = node.get_clock()
+            first_ns = None
+            start = time.monotonic()
+            for conn, ns, raw in reader.messages(connections=conns):
+                if stop is not None and stop.is_set():
+                    break
+                if first_ns is None:
+                    first_ns = ns
+                if rate != float("inf"):
+                    delay = start + (ns - first_ns) * 1e-9 / rate - time.monotonic()
+                    if delay > 0:
+                        if stop is not None:
+                            if stop.wait(delay):
+                                break
+                        else:
+                            time.sleep(delay)
+                if conn.topic == _bag.TOPIC_TF:
+                    tf = ts.deserialize_cdr(raw, conn.msgtype)
+                    for t in tf.transforms:
+                        if t.child_frame_id != _bag.OBJECT_FRAME:
+                            continue
+                        out = PoseStamped()
+                        out.header.frame_id = t.header.frame_id
+                        if restamp:
+                            out.header.stamp = clock.now().to_msg()
+                        else:
+                            out.header.stamp.sec, out.header.stamp.nanosec = t.header.stamp.sec, t.header.stamp.nanosec
+                        tr, q = t.transform.translation, t.transform.rotation
+                        out.pose.position.x, out.pose.position.y, out.pose.position.z = tr.x, tr.y, tr.z
+                        out.pose.orientation.x, out.pose.orientation.y = q.x, q.y
+                        out.pose.orientation.z, out.pose.orientation.w = q.z, q.w
+                        publishers[OBJECT_POSE_TOPIC].publish(out)
+                        counts[OBJECT_POSE_TOPIC] = counts.get(OBJECT_POSE_TOPIC, 0) + 1
+                    continue
+                pub = publishers[conn.topic]
+                if restamp and conn.id in stamped:
+                    msg = deserialize_message(raw, classes[conn.id])
+                    msg.header.stamp = clock.now().to_msg()
+                    pub.publish(msg)
+                else:
+                    pub.publish(bytes(raw))
+                counts[conn.topic] = counts.get(conn.topic, 0) + 1
+        if linger > 0:
+            if stop is not None:
+                stop.wait(linger)
+            else:
+                time.sleep(linger)
+    finally:
+        if own_context is not None:
+            import rclpy
+            node.destroy_node()
+            rclpy.shutdown(context=own_context)
+    return counts
+
+
+# ---- rendering -----------------------------------------------------------------------------
+
+def bag_samples(path: Path) -> tuple[np.ndarray, list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """(times s, joint names, positions (S, J), object pose times s, object poses (K, 7)) from
+    the bag's ``/joint_states`` and ``/tf`` (``world`` -> ``object``)."""
+    times, positions, names = [], [], None
+    otimes, oposes = [], []
+    for topic, ns, _, msg in _bag.read_messages(path, {_bag.TOPIC_JOINT_STATES, _bag.TOPIC_TF}):
+        t = (ns - _bag.BASE_TIME_NS) * 1e-9
+        if topic == _bag.TOPIC_JOINT_STATES:
+            if names is None:
+                names = list(msg.name)
+            times.append(t)
+            positions.append(np.asarray(msg.position, dtype=float))
+        else:
+            for tr in msg.transforms:
+                if tr.child_frame_id == _bag.OBJECT_FRAME:
+                    a, q = tr.transform.translation, tr.transform.rotation
+                    otimes.append(t)
+                    oposes.append([a.x, a.y, a.z, q.x, q.y, q.z, q.w])
+    if names is None:
+        raise _bag.BagError(f"{path} has no {_bag.TOPIC_JOINT_STATES}")
+    return (np.array(times), names, np.array(positions), np.array(otimes), np.array(oposes).reshape(-1, 7))
+
+
+def frame_times(duration: float, fps: float) -> np.ndarray:
+    return _bag.sample_times(duration, fps)
+
+
+def render_bag(path: Path, out: Path, cell, fps: float = 10.0, width: int = 480, height: int = 360,
+               camera: dict | None = None, max_frames: int | None = None) -> Path:
+    """Animate the recorded solution in the simulated cell (no display needed).
+
+    ``cell``: a :class:`~gmam_planner.cell.Cell` with geometry, or a ready
+    :class:`~gmam_planner.workcell.Workcell` (loading takes seconds: about 1.6 s per Baxter
+    idle, 10 s for two on a loaded machine, so pass one when rendering several bags).  A
+    TinyRenderer frame of the Baxter cell costs about 0.5 s whatever its size.  One frame every 1/fps s of plan time, at the bag's joint state
+    nearest that time (and the object at its nearest ``/tf`` pose; hidden when none is within
+    a sample period).  ``out`` ending in ``.gif``: an animated GIF (looping, 1/fps s a frame);
+    otherwise a directory of ``frame_0000.png`` ... .  Returns ``out``.
+    """
+    from PIL import Image
+
+    from .cell import Cell
+    from .geometry import Pose
+
+    times, names, positions, otimes, oposes = bag_samples(path)
+    if isinstance(cell, Cell):
+        from .workcell import Workcell
+        wc = Workcell(cell)
+    else:  # a Workcell, or anything with its cell / joint_names / set_object_pose / render_frame
+        wc = cell
+    index = {n: i for i, n in enumerate(names)}
+    arms = {}
+    for arm in wc.cell.arms:
+        jn = wc.joint_names(arm)
+        if all(n in index for n in jn):
+            arms[arm] = np.array([index[n] for n in jn])
+    if not arms:
+        raise _bag.BagError(f"none of the cell's arms ({', '.join(wc.cell.arms)}) has its joints in {path}")
+    ft = frame_times(float(times[-1]) if len(times) else 0.0, fps)
+    if max_frames is not None:
+        ft = ft[:max_frames]
+    period = 1.0 / fps
+    frames = []
+    for t in ft:
+        k = int(np.argmin(np.abs(times - t)))
+        configs = {arm: positions[k, idx] for arm, idx in arms.items()}
+        pose = None
+        if len(otimes):
+            j = int(np.argmin(np.abs(otimes - t)))
+            if abs(otimes[j] - t) <= period:
+                pose = Pose.of(oposes[j, :3], oposes[j, 3:])
+        wc.set_object_pose(pose)
+        frames.append(Image.fromarray(wc.render_frame(configs, pose, width=width, height=height, camera=camera)))
+    out = Path(out)
+    if out.suffix.lower() == ".gif":
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(f".{out.name}.tmp")
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                       duration=max(20, int(round(1000 * period))), loop=0)
+        tmp.replace(out)
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        for i, img in enumerate(frames):
+            img.save(out / f"frame_{i:04d}.png")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m gmam_planner.replay", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    rp = sub.add_parser("replay", help="republish a plan bag on ROS topics")
+    rp.add_argument("bag", type=Path)
+    rp.add_argument("--rate", type=float, default=1.0)
+    rp.add_argument("--wait", type=float, default=2.0, help="seconds to wait for a /joint_states subscriber")
+    rp.add_argument("--linger", type=float, default=2.0)
+    rp.add_argument("--no-restamp", action="store_true")
+    rr = sub.add_parser("render", help="render a plan bag to a GIF or PNG frames")
+    rr.add_argument("bag", type=Path)
+    rr.add_argument("out", type=Path)
+    rr.add_argument("--cell", type=Path, required=True, help="the cell's parameters file")
+    rr.add_argument("--fps", type=float, default=10.0)
+    rr.add_argument("--size", type=int, nargs=2, default=(480, 360), metavar=("W", "H"))
+    args = ap.parse_args(argv)
+    if args.command == "replay":
+        counts = replay_bag(args.bag, rate=args.rate, restamp=not args.no_restamp,
+                            wait_for_subscribers=args.wait, linger=args.linger)
+        print(", ".join(f"{t}: {n}" for t, n in sorted(counts.items())))
+    else:
+        from .cell import load_cell
+        print(render_bag(args.bag, args.out, load_cell(args.cell, require_geometry=True), args.fps, *args.size))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
+
+
+__all__ = ["OBJECT_POSE_TOPIC", "bag_samples", "main", "render_bag", "replay_bag"]
