@@ -432,3 +432,17 @@ def test_render_bag_gif_and_frames(written):
         assert sorted(p.name for p in frames.iterdir()) == ["frame_0000.png"]
     finally:
         wc.close()
+
+
+def test_request_from_service_request(tmp_path):
+    pytest.importorskip("rclpy")
+    srv = pytest.importorskip("gmam_msgs.srv")
+    req = srv.PlanManipulation.Request(method="random_mmp", timeout=5.0, seed=99, goal_tolerance=0.1)
+    req.object_start.position.x = 0.4
+    req.object_start.orientation.w = 1.0  # object_goal keeps the all-zero quaternion: read as identity
+    path = bag.write_plan_bag(tmp_path, "srv", req, make_plan(n=2))
+    request, _ = bag.read_plan_bag(path)
+    assert (request["method"], request["seed"], request["timeout"]) == ("random_mmp", 99, 5.0)
+    assert request["goal_tolerance"] == pytest.approx(0.1)
+    assert request["object_start"].position[0] == pytest.approx(0.4)
+    np.testing.assert_allclose(request["object_goal"].orientation, [0, 0, 0, 1])
