@@ -17,6 +17,7 @@ COMMANDS = {
     "launch": ("launch_cmd", "start the three nodes for a cell"),
     "replay": ("replay_cmd", "republish or render a recorded solution bag"),
     "bench": ("bench_cmd", "reproduce the paper's evaluation (Fig. 12)"),
+    "demo": ("demo_cmd", "launch the nodes, plan a query through the service, record and render it"),
 }
 
 

@@ -1,0 +1,26 @@
+"""gmam preprocess: run (or load from the cache) a cell's preprocessing, with progress bars."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..cell import load_cell
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", required=True, metavar="FILE", help="cell parameters file")
+    p.add_argument("--cache-dir", metavar="DIR", help="override preprocessing.cache_dir")
+    p.add_argument("--jobs", type=int, help="worker processes for the roadmaps (default preprocessing.jobs)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..preprocess import preprocess
+    cell = load_cell(args.params, require_geometry=True)
+    _, report = preprocess(cell, cache_dir=args.cache_dir, progress=not args.no_progress, jobs=args.jobs)
+    if args.json:
+        print(json.dumps(report.as_dict()))
+    else:
+        print("\n".join(report.lines()))
+    return 0

@@ -1,0 +1,21 @@
+"""gmam render: draw a cell (robots, obstacles, support surfaces, object) to a PNG, no display needed."""
+from __future__ import annotations
+
+import argparse
+
+from ..cell import load_cell
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", required=True, metavar="FILE", help="cell parameters file")
+    p.add_argument("--out", required=True, metavar="FILE.png")
+    p.add_argument("--width", type=int, default=960)
+    p.add_argument("--height", type=int, default=720)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..workcell import Workcell
+    cell = load_cell(args.params, require_geometry=True)
+    Workcell(cell).render(args.out, width=args.width, height=args.height)
+    print(f"wrote {args.out}")
+    return 0

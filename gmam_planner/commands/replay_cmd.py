@@ -1,0 +1,35 @@
+"""gmam replay: republish a recorded solution with its timing, or render it to a GIF/PNG frames."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..params import ParameterError
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", metavar="BAG", help="a rosbag2 directory written by the planner")
+    p.add_argument("--render", metavar="OUT", help="animate in the simulated cell: OUT.gif, or a folder for PNG frames")
+    p.add_argument("--params", metavar="FILE", help="cell parameters file (for --render; default: the cell recorded in the bag)")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor")
+    p.add_argument("--fps", type=int, default=10, help="frames per second of the animation")
+
+
+def run(args: argparse.Namespace) -> int:
+    bag = Path(args.bag)
+    if not (bag / "metadata.yaml").is_file():
+        raise ParameterError("BAG", str(bag), "not a rosbag2 directory (no metadata.yaml)")
+    if args.rate <= 0:
+        raise ParameterError("--rate", args.rate, "must be > 0")
+    if args.render:
+        from ..cell import load_cell
+        from ..replay import render_bag
+        if not args.params:
+            raise ParameterError("--params", None, "--render needs the cell file the bag was planned in")
+        render_bag(bag, Path(args.render), load_cell(args.params, require_geometry=True), fps=args.fps)
+        print(f"wrote {args.render}")
+        return 0
+    from ..replay import replay_bag
+    counts = replay_bag(bag, rate=args.rate)
+    print("replayed " + ", ".join(f"{topic}: {n}" for topic, n in sorted(counts.items())))
+    return 0
