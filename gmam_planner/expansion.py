@@ -1,0 +1,733 @@
+"""Search nodes, their children along G_MAM edges, and Find_Path: shared by both planners.
+
+A :class:`Node` is one discrete problem configuration (Fig. 9's small disks): an automaton
+state, the object pose (a precomputed stable pose or handoff, or the query's start/goal
+pose), every arm's configuration (home, or an IK grasp solution) and which arms hold the
+object with which grasp.  Nodes are keyed by all of that, so equal configurations are the
+same node.  Two pseudo-states frame a query: ``start`` (object resting at the start pose,
+every arm home, nobody holding) and ``goal`` (object resting at the goal, released, every arm
+home again).
+
+Invariant: an arm that does not hold the object is at its home configuration.  Releasing
+arms therefore retreat home, and grasping arms come from home.
+
+Children of a node, per incident automaton edge (the "transition configurations"):
+
+===================  ============================================================================
+edge                 child
+===================  ============================================================================
+start -> U           the arms of U grasp the object at the start pose (IK online)
+transfer (U)         U carries the object to another stable pose (or the goal) with its grasp
+regrasp (U)          U releases and grasps the resting object again with another grasp
+move (U - V)         U releases and retreats home, V grasps the resting object
+handoff_transfer     U -> h(U,V): U carries the object to a handoff pose, V approaches its grasp;
+                     h(U,V) -> K (K in {U, V}): the other set releases, K carries it to a stable pose
+handoff_regrasp      the set that does not keep holding releases and grasps again (another grasp)
+handoff_handoff      h(U,V) -> h(V,W): U releases, V carries the object to h(V,W)'s pose, W grasps
+U -> goal            object at the goal: U releases and retreats home
+===================  ============================================================================
+
+Grasps for the query's start and goal poses, and the held grasp at a transfer's target pose,
+are solved by IK online and cached.  :meth:`Expander.children` samples a bounded number of
+new (never tried from that node) candidates per edge with the seeded generator, so repeated
+expansions of a node discover new children.
+
+:meth:`Expander.find_path` plans the arms that move one after another on their PRM*
+roadmaps (:meth:`RoadmapGraph.path`), checking every roadmap edge ONLINE at ``resolution``
+(0.05 rad) with :meth:`Workcell.state_valid` against the other arms (standing still) and the
+object (resting, held still by others, or carried by the moving arm).  The moving arm's hand
+may touch the object only at a grasp configuration it holds the object in.  Costs are
+durations (seconds, :mod:`timing`).  The object is only released at a stable pose or while
+another set holds it.
+
+Limitation: a transfer by k > 1 arms needs a closed-chain coordinated motion that decoupled
+per-arm roadmaps cannot give; such transfers fail (no path).  k = 1 is fully supported.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections import Counter
+import time
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .artifacts import Artifacts, Handoff, StablePose
+from .automaton import HANDOFF, STABLE, Automaton, Edge
+from .cell import ArmSet, Cell
+from .geometry import Pose
+from .primitives import ARM_REACH, make_context
+from .roadmap import RoadmapGraph
+from .timing import MotionSegment, path_duration, workcell_vmax
+
+START, GOAL = "start", "goal"
+RESOLUTION = 0.05  # rad, online collision checking step (per joint)
+ANGLE_TOLERANCE = 0.1  # rad, orientation tolerance of the goal test
+RETREAT_DISTANCE = 0.08  # m, grasps are approached / left along the approach axis over this
+LIFT_HEIGHT = 0.05  # m, objects are lifted off / lowered onto surfaces vertically over this
+CARTESIAN_STEP = 0.01  # m, IK spacing along those straight motions
+MAX_CARTESIAN_JUMP = 0.3  # rad, largest joint change between two of those IK solutions
+
+PoseKey = tuple  # ("stable", i) | ("handoff", i) | ("start",) | ("goal",)
+START_POSE: PoseKey = ("start",)
+GOAL_POSE: PoseKey = ("goal",)
+
+
+class SearchTimeout(Exception):
+    """The query's time budget ran out (raised from inside collision checks)."""
+
+
+class Deadline:
+    def __init__(self, timeout: float):
+        self.start = time.monotonic()
+        self.end = self.start + max(0.0, float(timeout))
+
+    def expired(self) -> bool:
+        return time.monotonic() >= self.end
+
+    def check(self) -> None:
+        if time.monotonic() >= self.end:
+            raise SearchTimeout()
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.start
+
+
+@dataclass(frozen=True)
+class Query:
+    start: Pose
+    goal: Pose
+    tolerance: float = 0.05  # m
+    angle_tolerance: float = ANGLE_TOLERANCE  # rad
+
+
+@dataclass
+class Transition:
+    """How a node was reached from its parent: the motion and its plan-level description."""
+
+    kind: str  # plan.TRANSITION_KINDS
+    edge_type: str  # automaton edge type, "approach" or "release"
+    arms: tuple[str, ...]  # acting arms
+    from_state: str
+    to_state: str
+    segments: list[MotionSegment]
+    cost: float  # seconds
+    comment: str = ""
+
+
+@dataclass(eq=False)
+class Node:
+    key: tuple
+    state: str  # automaton state name, START or GOAL
+    pose_key: PoseKey
+    configs: dict[str, np.ndarray]
+    holding: dict[str, int]  # arm -> grasp index
+    serial: int
+    cost: float = math.inf
+    parent: "Node | None" = None
+    transition: Transition | None = None
+    children: list["Node"] = field(default_factory=list)
+    expanded: int = 0
+    tried: set = field(default_factory=set)
+    h: float = 0.0  # uninflated heuristic (seconds), set by the search
+
+    def __repr__(self) -> str:
+        held = ",".join(f"{a}:g{g}" for a, g in sorted(self.holding.items()))
+        return f"Node#{self.serial}({self.state} @{self.pose_key} [{held}] cost={self.cost:.2f})"
+
+
+@dataclass
+class Candidate:
+    """A child to try: the descriptor (unique per parent) and the resolved child node."""
+
+    descriptor: tuple
+    edge_type: str
+    kind: str
+    arms: tuple[str, ...]
+    to_state: str
+    pose_key: PoseKey
+    holding: dict[str, int]
+    # arm -> callable resolving its configuration lazily (IK), or a fixed array
+    targets: dict[str, object]
+    comment: str = ""
+
+
+def _qkey(q: np.ndarray) -> bytes:
+    return np.round(np.asarray(q, dtype=float), 6).tobytes()
+
+
+def _vdc_order(n: int) -> list[int]:
+    """1..n, coarse to fine (n first), so collisions show up early."""
+    order, seen, step = [n], {n}, n
+    while step > 1:
+        step = max(1, step // 2)
+        for i in range(step, n, step):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+    return order
+
+
+class Expander:
+    """Children and Find_Path for one query on one workcell (ROS-free)."""
+
+    def __init__(self, cell: Cell, workcell, automaton: Automaton, artifacts: Artifacts, query: Query,
+                 rng: np.random.Generator, deadline: Deadline, per_edge: int = 2,
+                 resolution: float = RESOLUTION, ik_restarts: int = 4,
+                 graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 10):
+        self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
+        self.rng, self.deadline = rng, deadline
+        self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
+        self.arms: tuple[str, ...] = tuple(cell.arms)
+        self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in self.arms}
+        self.graphs = graphs if graphs is not None else {a: RoadmapGraph(artifacts.roadmaps[a]) for a in self.arms}
+        self.vmax = {a: workcell.velocity_limits(a) for a in self.arms}
+        self.vmax_all = workcell_vmax(workcell, self.arms)
+        self.grasp_pose = {g.index: g.gripper_in_object for g in artifacts.grasps}
+        self.stable = {sp.index: sp for sp in artifacts.stable_poses}
+        self.handoffs = {h.index: h for h in artifacts.handoffs}
+        self._handoffs_of: dict[frozenset, list[Handoff]] = {}
+        for h in artifacts.handoffs:
+            self._handoffs_of.setdefault(frozenset(h.sets), []).append(h)
+        self._shoulders = make_context(workcell, cell, list(artifacts.grasps)).shoulders
+        self.nodes: dict[tuple, Node] = {}
+        self._serial = itertools.count()
+        self._ik_cache: dict[tuple, np.ndarray | None] = {}
+        self._cart_cache: dict[tuple, list[np.ndarray] | None] = {}
+        self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
+        self.goal_keys: set[PoseKey] = {GOAL_POSE}
+        for sp in artifacts.stable_poses:
+            if self._matches_goal(sp.pose):
+                self.goal_keys.add(("stable", sp.index))
+        self.find_path_calls = 0
+        self.find_path_failures = 0
+        self.fail_reasons: Counter = Counter()
+
+    # ---- poses, grasps and IK ------------------------------------------------------------
+
+    def _matches_goal(self, pose: Pose) -> bool:
+        q = self.query
+        return pose.distance(q.goal) <= q.tolerance and pose.angle(q.goal) <= q.angle_tolerance
+
+    def pose_of(self, key: PoseKey) -> Pose:
+        if key == START_POSE:
+            return self.query.start
+        if key == GOAL_POSE:
+            return self.query.goal
+        if key[0] == "stable":
+            return self.stable[key[1]].pose
+        if key[0] == "handoff":
+            return self.handoffs[key[1]].pose
+        raise KeyError(key)
+
+    def is_goal_pose(self, key: PoseKey) -> bool:
+        return key in self.goal_keys
+
+    def _ik(self, arm: str, pose_key: PoseKey, grasp: int, seed_q: np.ndarray | None) -> np.ndarray | None:
+        """Cached IK: ``arm``'s grasp frame at ``grasp`` on the object at ``pose_key``, valid
+        against the static scene and the object (hand contacts allowed)."""
+        key = (arm, pose_key, grasp)
+        if key in self._ik_cache:
+            return self._ik_cache[key]
+        self.deadline.check()
+        pose = self.pose_of(pose_key)
+        target = pose * self.grasp_pose[grasp]
+        q = self.wc.ik(arm, target, self.rng, seed_q=seed_q, restarts=self.ik_restarts)
+        if q is not None:
+            configs = {a: self.home[a] for a in self.arms}
+            configs[arm] = q
+            if not self.wc.state_valid(configs, pose, {arm: self.grasp_pose[grasp]}):
+                q = None
+        self._ik_cache[key] = q
+        return q
+
+    def grasp_confs(self, arm: str, pose_key: PoseKey) -> list[tuple[int, np.ndarray]]:
+        """(grasp index, q) for ``arm`` at a pose: precomputed ones for stable poses and
+        handoffs, the grasp family by IK online for the query's start and goal poses."""
+        key = (arm, pose_key)
+        if key in self._grasp_confs:
+            return self._grasp_confs[key]
+        out: list[tuple[int, np.ndarray]] = []
+        if pose_key[0] == "stable":
+            out = [(ag.grasp, np.asarray(ag.q, float)) for ag in self.stable[pose_key[1]].grasps.get(arm, [])]
+        elif pose_key[0] == "handoff":
+            h = self.handoffs[pose_key[1]]
+            out = [(ag.grasp, np.asarray(ag.q, float)) for ag in (*h.first, *h.second) if ag.arm == arm]
+        else:
+            pose = self.pose_of(pose_key)
+            for g in sorted(self.grasp_pose):
+                target = pose * self.grasp_pose[g]
+                if np.linalg.norm(target.position - self._shoulders[arm]) > ARM_REACH:
+                    continue  # out of reach: skip the IK
+                q = self._ik(arm, pose_key, g, self.home[arm])
+                if q is not None:
+                    out.append((g, q))
+        self._grasp_confs[key] = out
+        return out
+
+    def held_conf(self, arm: str, pose_key: PoseKey, grasp: int, seed_q: np.ndarray) -> np.ndarray | None:
+        """A configuration of ``arm`` holding with ``grasp`` at ``pose_key``: a precomputed one
+        with that grasp when there is one, else IK online (cached)."""
+        for g, q in self.grasp_confs(arm, pose_key) if pose_key[0] in ("stable", "handoff") else ():
+            if g == grasp:
+                return q
+        if pose_key in (START_POSE, GOAL_POSE):
+            for g, q in self.grasp_confs(arm, pose_key):
+                if g == grasp:
+                    return q
+            return None
+        return self._ik(arm, pose_key, grasp, seed_q)
+
+    def set_grasp_options(self, arm_set: ArmSet, pose_key: PoseKey) -> list[dict[str, tuple[int, np.ndarray]]]:
+        """Every combination of one grasp configuration per arm of ``arm_set`` at a pose."""
+        per_arm = [self.grasp_confs(a, pose_key) for a in arm_set]
+        if any(not p for p in per_arm):
+            return []
+        combos = []
+        for choice in itertools.product(*per_arm):
+            if len(arm_set) > 1 and len({g for g, _ in choice}) < len(choice):
+                continue  # two arms cannot take the same grasp
+            combos.append(dict(zip(arm_set, choice)))
+        return combos
+
+    def reachable_sets(self, pose_key: PoseKey) -> list[ArmSet]:
+        """Stable states' arm sets with at least one grasp for every arm at the pose."""
+        return [s.arm_sets[0] for s in self.aut.stable_states if self.set_grasp_options(s.arm_sets[0], pose_key)]
+
+    # ---- nodes ---------------------------------------------------------------------------
+
+    def node(self, state: str, pose_key: PoseKey, configs: dict[str, np.ndarray], holding: dict[str, int]) -> Node:
+        if state == GOAL:
+            pose_key = GOAL_POSE if pose_key in self.goal_keys else pose_key
+        key = (state, pose_key, tuple(sorted(holding.items())), tuple(_qkey(configs[a]) for a in self.arms))
+        n = self.nodes.get(key)
+        if n is None:
+            n = Node(key, state, pose_key, {a: np.asarray(configs[a], float) for a in self.arms},
+                     dict(holding), next(self._serial))
+            self.nodes[key] = n
+        return n
+
+    def start_node(self) -> Node:
+        n = self.node(START, START_POSE, dict(self.home), {})
+        n.cost = 0.0
+        return n
+
+    def is_goal(self, n: Node) -> bool:
+        return n.state == GOAL
+
+    def holding_poses(self, holding: dict[str, int]) -> dict[str, Pose]:
+        return {a: self.grasp_pose[g] for a, g in holding.items()}
+
+    # ---- candidates ----------------------------------------------------------------------
+
+    def edges_for(self, n: Node) -> list[tuple[str, Edge | None]]:
+        """(edge type, automaton edge) pairs that leave ``n``'s state, pseudo-edges included."""
+        if n.state == GOAL:
+            return []
+        if n.state == START:
+            return [("approach", None)]
+        idx = self.aut.index(n.state)
+        out: list[tuple[str, Edge | None]] = [(e.type, e) for e in self.aut.edges_of(idx)]
+        if self.aut.states[idx].kind == STABLE and self.is_goal_pose(n.pose_key):
+            out.insert(0, ("release", None))
+        return out
+
+    def candidates(self, n: Node, edge_type: str, edge: Edge | None) -> list[Candidate]:
+        """Every child candidate of ``n`` along one edge (cheap: IK is deferred), in a fixed
+        order; goal-directed ones first."""
+        if edge_type == "approach":
+            return self._approach(n)
+        if edge_type == "release":
+            return [Candidate(("release",), "release", "move", tuple(n.holding), GOAL, n.pose_key, {},
+                              {a: self.home[a] for a in n.holding}, "release at the goal, retreat home")]
+        assert edge is not None
+        state = self.aut.states[self.aut.index(n.state)]
+        other_i = edge.target if self.aut.index(n.state) == edge.source else edge.source
+        other = self.aut.states[other_i]
+        if state.kind == STABLE:
+            U = state.arm_sets[0]
+            if edge_type == "transfer":
+                return self._transfer(n, U, U, state.name, "transfer")
+            if edge_type == "regrasp":
+                return self._regrasp(n, U, fixed=(), state_name=state.name)
+            if edge_type == "move":
+                return self._move(n, U, other.arm_sets[0], other.name)
+            if edge_type == "handoff_transfer":
+                return self._to_handoff(n, U, other)
+        else:
+            if edge_type == "handoff_transfer":
+                K = other.arm_sets[0]
+                return self._transfer(n, K, K, other.name, "transfer", release=self._other_set(state, K))
+            if edge_type == "handoff_regrasp":
+                keep = tuple(edge.acting_arms)
+                return self._regrasp(n, self._other_set(state, keep), fixed=keep, state_name=state.name)
+            if edge_type == "handoff_handoff":
+                shared = tuple(edge.acting_arms)
+                return self._handoff_to_handoff(n, state, other, shared)
+        return []
+
+    @staticmethod
+    def _other_set(state, arm_set: ArmSet) -> ArmSet:
+        a, b = state.arm_sets
+        return b if tuple(a) == tuple(arm_set) else a
+
+    def _approach(self, n: Node) -> list[Candidate]:
+        out = []
+        for s in self.aut.stable_states:
+            U = s.arm_sets[0]
+            for combo in self.set_grasp_options(U, n.pose_key):
+                out.append(Candidate(("approach", s.name, tuple((a, g) for a, (g, _) in combo.items())),
+                                     "approach", "move", U, s.name, n.pose_key,
+                                     {a: g for a, (g, _) in combo.items()},
+                                     {a: q for a, (_, q) in combo.items()},
+                                     f"{'+'.join(U)} approach and grasp the object at the start pose"))
+        return out
+
+    def _target_poses(self, n: Node) -> list[PoseKey]:
+        keys: list[PoseKey] = []
+        if not self.is_goal_pose(n.pose_key):
+            keys.append(GOAL_POSE)
+        keys += [("stable", i) for i in sorted(self.stable) if ("stable", i) != n.pose_key]
+        return keys
+
+    def _transfer(self, n: Node, carriers: ArmSet, new_set: ArmSet, to_state: str, kind: str,
+                  release: ArmSet = ()) -> list[Candidate]:
+        """The carriers (holding already) take the object to another stable pose / the goal;
+        ``release`` arms let go first (handoff -> stable)."""
+        if any(a not in n.holding for a in carriers):
+            return []
+        out = []
+        for pk in self._target_poses(n):
+            targets: dict[str, object] = {a: self.home[a] for a in release}
+            for a in carriers:
+                targets[a] = (a, pk, n.holding[a], n.configs[a])  # resolved by IK lazily
+            what = "the goal" if pk == GOAL_POSE else f"stable pose {pk[1]}"
+            if release:
+                comment = f"{'+'.join(release)} release, {'+'.join(carriers)} carry the object to {what}"
+            else:
+                comment = f"{'+'.join(carriers)} carry the object to {what}"
+            out.append(Candidate(("transfer", to_state, pk), "transfer" if not release else "handoff_transfer",
+                                 kind, carriers, to_state, pk, {a: n.holding[a] for a in carriers}, targets, comment))
+        return out
+
+    def _regrasp(self, n: Node, regrasping: ArmSet, fixed: ArmSet, state_name: str) -> list[Candidate]:
+        if any(a not in n.holding for a in (*regrasping, *fixed)):
+            return []
+        out = []
+        for combo in self.set_grasp_options(regrasping, n.pose_key):
+            if all(_qkey(q) == _qkey(n.configs[a]) for a, (_, q) in combo.items()):
+                continue
+            if any(g in {n.holding[f] for f in fixed} for g, _ in combo.values()):
+                continue
+            holding = dict(n.holding)
+            holding.update({a: g for a, (g, _) in combo.items()})
+            where = "while " + "+".join(fixed) + " hold it" if fixed else "at its stable pose"
+            out.append(Candidate(("regrasp", tuple((a, g, _qkey(q)) for a, (g, q) in combo.items())),
+                                 "regrasp" if not fixed else "handoff_regrasp", "regrasp",
+                                 fixed if fixed else regrasping, state_name, n.pose_key, holding,
+                                 {a: q for a, (_, q) in combo.items()},
+                                 f"{'+'.join(regrasping)} regrasp the object {where}"))
+        return out
+
+    def _move(self, n: Node, U: ArmSet, V: ArmSet, to_state: str) -> list[Candidate]:
+        out = []
+        for combo in self.set_grasp_options(V, n.pose_key):
+            targets: dict[str, object] = {a: self.home[a] for a in U if a not in V}
+            targets.update({a: q for a, (_, q) in combo.items()})
+            out.append(Candidate(("move", to_state, tuple((a, g, _qkey(q)) for a, (g, q) in combo.items())),
+                                 "move", "move", (), to_state, n.pose_key, {a: g for a, (g, _) in combo.items()},
+                                 targets, f"{'+'.join(U)} release, {'+'.join(V)} grasp the resting object"))
+        return out
+
+    def _handoffs_for(self, state) -> list[Handoff]:
+        return self._handoffs_of.get(frozenset(tuple(s) for s in state.arm_sets), [])
+
+    @staticmethod
+    def _handoff_grasps(h: Handoff, arm_set: ArmSet) -> dict[str, tuple[int, np.ndarray]] | None:
+        for s, grasps in ((h.sets[0], h.first), (h.sets[1], h.second)):
+            if tuple(s) == tuple(arm_set):
+                return {ag.arm: (ag.grasp, np.asarray(ag.q, float)) for ag in grasps}
+        return None
+
+    def _to_handoff(self, n: Node, U: ArmSet, hstate) -> list[Candidate]:
+        """U carries the object to a handoff pose of ``hstate``; the other set grasps it."""
+        if any(a not in n.holding for a in U):
+            return []
+        V = self._other_set(hstate, U)
+        out = []
+        for h in self._handoffs_for(hstate):
+            vg = self._handoff_grasps(h, V)
+            if vg is None:
+                continue
+            pk = ("handoff", h.index)
+            targets: dict[str, object] = {a: (a, pk, n.holding[a], n.configs[a]) for a in U}
+            targets.update({a: q for a, (_, q) in vg.items()})
+            holding = {a: n.holding[a] for a in U}
+            holding.update({a: g for a, (g, _) in vg.items()})
+            out.append(Candidate(("handoff", h.index), "handoff_transfer", "handoff", (*U, *V), hstate.name, pk,
+                                 holding, targets,
+                                 f"{'+'.join(U)} carry the object to handoff {h.index}, {'+'.join(V)} grasp it"))
+        return out
+
+    def _handoff_to_handoff(self, n: Node, state, other, shared: ArmSet) -> list[Candidate]:
+        if any(a not in n.holding for a in shared):
+            return []
+        release = self._other_set(state, shared)
+        W = self._other_set(other, shared)
+        out = []
+        for h in self._handoffs_for(other):
+            wg = self._handoff_grasps(h, W)
+            if wg is None:
+                continue
+            pk = ("handoff", h.index)
+            targets: dict[str, object] = {a: self.home[a] for a in release}
+            targets.update({a: (a, pk, n.holding[a], n.configs[a]) for a in shared})
+            targets.update({a: q for a, (_, q) in wg.items()})
+            holding = {a: n.holding[a] for a in shared}
+            holding.update({a: g for a, (g, _) in wg.items()})
+            out.append(Candidate(("handoff", h.index), "handoff_handoff", "handoff", (*shared, *W), other.name, pk,
+                                 holding, targets,
+                                 f"{'+'.join(release)} release, {'+'.join(shared)} carry the object to handoff "
+                                 f"{h.index}, {'+'.join(W)} grasp it"))
+        return out
+
+    def resolve(self, n: Node, c: Candidate) -> Node | None:
+        """The child node of a candidate (IK for held grasps at new poses), or None."""
+        configs = {a: self.home[a] for a in self.arms}
+        configs.update({a: n.configs[a] for a in n.holding})  # holders stay unless targeted
+        for a, t in c.targets.items():
+            if isinstance(t, tuple):
+                arm, pk, g, seed = t
+                q = self.held_conf(arm, pk, g, seed)
+                if q is None:
+                    return None
+                configs[a] = q
+            else:
+                configs[a] = np.asarray(t, float)
+        for a in self.arms:
+            if a not in c.holding:
+                configs[a] = self.home[a]
+        return self.node(c.to_state, c.pose_key, configs, c.holding)
+
+    def ordered_candidates(self, n: Node, edge_type: str, edge: Edge | None) -> list[Candidate]:
+        """Untried candidates of one edge: goal-directed ones (release at the goal, transfer to
+        the goal) first, the rest shuffled with the seeded generator."""
+        cands = [c for c in self.candidates(n, edge_type, edge) if c.descriptor not in n.tried]
+        first = [c for c in cands if c.to_state == GOAL or c.pose_key == GOAL_POSE]
+        rest = [c for c in cands if not (c.to_state == GOAL or c.pose_key == GOAL_POSE)]
+        return first + [rest[i] for i in self.rng.permutation(len(rest))]
+
+    def sample(self, n: Node, ordered: Iterable[Candidate], count: int) -> list[tuple[Node, Candidate]]:
+        """Resolve candidates in order until ``count`` children are found; each one tried
+        (IK failures included) is marked in ``n.tried``."""
+        out: list[tuple[Node, Candidate]] = []
+        for c in ordered:
+            if len(out) >= count:
+                break
+            self.deadline.check()
+            n.tried.add(c.descriptor)
+            child = self.resolve(n, c)
+            if child is None or child is n:
+                continue
+            out.append((child, c))
+        return out
+
+    def children(self, n: Node, per_edge: int | None = None,
+                 edges: Iterable[tuple[str, Edge | None]] | None = None) -> list[tuple[Node, Candidate]]:
+        """Sample up to ``per_edge`` new children of ``n`` along every edge of its state
+        (candidates already tried from ``n`` are skipped, see :meth:`ordered_candidates`)."""
+        per_edge = self.per_edge if per_edge is None else per_edge
+        out: list[tuple[Node, Candidate]] = []
+        for edge_type, edge in (self.edges_for(n) if edges is None else edges):
+            out.extend(self.sample(n, self.ordered_candidates(n, edge_type, edge), per_edge))
+        return out
+
+    # ---- Find_Path -----------------------------------------------------------------------
+
+    def _edge_checker(self, arm: str, fixed: dict[str, np.ndarray], object_pose: Pose | None,
+                      still_holding: dict[str, Pose], carry: Pose | None,
+                      contact_at: list[tuple[bytes, Pose]]):
+        """edge_valid(qa, qb) for ``arm`` moving with the other arms at ``fixed``.
+
+        ``carry``: the moving arm's grasp when it carries the object (the object follows it);
+        otherwise the object stays at ``object_pose`` held by ``still_holding`` (or resting),
+        and the moving arm's hand may touch it only at the configurations in ``contact_at``.
+        """
+        wc, deadline, res = self.wc, self.deadline, self.resolution
+
+        def edge_valid(qa: np.ndarray, qb: np.ndarray) -> bool:
+            qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+            wc.set_configs(fixed)
+            steps = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / res - 1e-9)))
+            for i in _vdc_order(steps):
+                deadline.check()
+                q = qa + (qb - qa) * (i / steps)
+                holding = dict(still_holding)
+                if carry is not None:
+                    pose = wc.object_pose_from_grasp(arm, q, carry)
+                    holding[arm] = carry
+                else:
+                    pose = object_pose
+                    if contact_at:
+                        k = _qkey(q)
+                        for ck, g in contact_at:
+                            if ck == k:
+                                holding[arm] = g
+                if not wc.state_valid({arm: q}, pose, holding or None):
+                    return False
+            return True
+
+        return edge_valid
+
+    def find_path(self, parent: Node, child: Node) -> Transition | None:
+        """Plan the motion from ``parent`` to ``child`` arm by arm (see the module docstring).
+
+        Order: arms that release (they go home), then arms that regrasp, then the carriers
+        (object attached), then arms that grasp.  Returns the :class:`Transition` (its
+        ``kind``/comment are filled in by the caller's candidate) or None.
+        """
+        self.find_path_calls += 1
+        ph, ch = parent.holding, child.holding
+        moved = [a for a in self.arms if _qkey(parent.configs[a]) != _qkey(child.configs[a])]
+        release = [a for a in moved if a in ph and a not in ch]
+        carriers = [a for a in moved if a in ph and a in ch and ph[a] == ch[a]]
+        regrasp = [a for a in moved if a in ph and a in ch and ph[a] != ch[a]]
+        grasp = [a for a in moved if a not in ph and a in ch]
+        others = [a for a in moved if a not in ph and a not in ch]
+        object_moves = parent.pose_key != child.pose_key
+        if others or (object_moves and not carriers) or len(carriers) > 1:
+            self.find_path_failures += 1
+            return None  # k > 1 transfers: closed chain, not supported by decoupled roadmaps
+        if carriers and (regrasp or any(a in ch and a not in carriers and a in ph for a in self.arms if a not in moved)):
+            # a non-moving co-holder would be dragged along
+            self.find_path_failures += 1
+            return None
+        parent_pose, child_pose = self.pose_of(parent.pose_key), self.pose_of(child.pose_key)
+        current = {a: parent.configs[a].copy() for a in self.arms}
+        holding = dict(ph)
+        segments: list[MotionSegment] = []
+
+        def run(arm: str, q_goal: np.ndarray, carry: Pose | None, obj_pose: Pose,
+                contact_at: list[tuple[bytes, Pose]], prefix: str | None = None,
+                suffix: str | None = None) -> bool:
+            """Move ``arm`` from its current configuration to ``q_goal``: an optional straight
+            Cartesian prefix (``"retreat"`` off a grasp, ``"lift"`` the carried object off its
+            surface), the roadmap query, an optional suffix ("approach" a grasp, "lower")."""
+            fixed = {a: current[a] for a in self.arms if a != arm}
+            still = {a: self.grasp_pose[g] for a, g in holding.items() if a != arm}
+            ev = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at)
+            head = [current[arm]]
+            tail = [np.asarray(q_goal, float)]
+            if prefix is not None:
+                head = self._cartesian(arm, current[arm], prefix, carry)
+            if suffix is not None:
+                rev = self._cartesian(arm, np.asarray(q_goal, float), suffix, carry)
+                tail = rev[::-1] if rev is not None else None
+            if head is None or tail is None:
+                self.fail_reasons[f"{prefix if head is None else suffix} IK"] += 1
+                return False
+            for name, pieces in ((prefix, head), (suffix, tail)):
+                for qa, qb in zip(pieces[:-1], pieces[1:]):
+                    if not ev(qa, qb):
+                        self.fail_reasons[f"{name} collision"] += 1
+                        return False
+            mid = self.graphs[arm].path(head[-1], tail[0], ev, connect_k=self.connect_k)
+            if mid is None:
+                self.fail_reasons["roadmap" + (" carrying" if carry is not None else "")] += 1
+                return False
+            wps = list(head) + list(mid[1:]) + list(tail[1:])
+            cols = []
+            for q in wps:
+                full = [current[a] if a != arm else q for a in self.arms]
+                cols.append(np.concatenate(full))
+            seg_hold = {a: self.grasp_pose[g] for a, g in holding.items()}
+            if carry is not None:
+                seg_hold[arm] = carry
+            segments.append(MotionSegment(np.array(cols), seg_hold, None if carry is not None else obj_pose))
+            current[arm] = np.asarray(q_goal, float).copy()
+            return True
+
+        resting_parent = parent.pose_key[0] != "handoff"
+        resting_child = child.pose_key[0] != "handoff"
+
+        try:
+            # 1. release: only at a stable pose or while another arm keeps holding
+            for a in release:
+                if parent.pose_key[0] == "handoff" and not any(b in holding for b in self.arms if b != a):
+                    return self._fail()
+                del holding[a]
+                # The start (the grasp) is the current, valid state and is not re-checked;
+                # every sample off it must be free of the object.
+                if not run(a, child.configs[a], None, parent_pose, [], prefix="retreat"):
+                    return self._fail()
+            # 2. regrasp at the same pose
+            for a in regrasp:
+                g_new = ch[a]
+                del holding[a]
+                contact = [(_qkey(child.configs[a]), self.grasp_pose[g_new])]
+                if not run(a, child.configs[a], None, parent_pose, contact, prefix="retreat", suffix="retreat"):
+                    return self._fail()
+                holding[a] = g_new
+            # 3. carry
+            for a in carriers:
+                if not run(a, child.configs[a], self.grasp_pose[holding[a]], parent_pose, [],
+                           prefix="lift" if resting_parent else None, suffix="lift" if resting_child else None):
+                    return self._fail()
+            # 4. grasp
+            for a in grasp:
+                contact = [(_qkey(child.configs[a]), self.grasp_pose[ch[a]])]
+                if not run(a, child.configs[a], None, child_pose, contact, suffix="retreat"):
+                    return self._fail()
+                holding[a] = ch[a]
+        finally:
+            self.wc.set_configs(parent.configs)
+        if not segments:
+            return self._fail()
+        cost = sum(path_duration(s.positions, self.vmax_all) for s in segments)
+        return Transition("", "", (), parent.state, child.state, segments, cost)
+
+    def _cartesian(self, arm: str, q0: np.ndarray, kind: str, carry: Pose | None) -> list[np.ndarray] | None:
+        """Joint waypoints of a short straight Cartesian motion starting at ``q0`` (cached):
+        ``"retreat"`` backs the grasp frame off along its approach axis by RETREAT_DISTANCE
+        (so a grasp is approached along that axis, reversed); ``"lift"`` raises the hand
+        (and the carried object) by LIFT_HEIGHT.  IK every CARTESIAN_STEP, each seeded by
+        the previous solution; None when IK fails or the joints jump."""
+        key = (arm, kind, _qkey(q0))
+        if key in self._cart_cache:
+            return self._cart_cache[key]
+        self.deadline.check()
+        start = self.wc.fk(arm, q0)
+        dist = RETREAT_DISTANCE if kind == "retreat" else LIFT_HEIGHT
+        n = max(1, int(math.ceil(dist / CARTESIAN_STEP - 1e-9)))
+        out = [np.asarray(q0, float)]
+        for i in range(1, n + 1):
+            d = dist * i / n
+            if kind == "retreat":
+                target = start * Pose.of((0.0, 0.0, -d))
+            else:
+                target = Pose.of((0.0, 0.0, d)) * start
+            q = self.wc.ik(arm, target, self.rng, seed_q=out[-1], restarts=0, tol_pos=0.001, tol_ang=0.01)
+            if q is None or float(np.max(np.abs(q - out[-1]))) > MAX_CARTESIAN_JUMP:
+                out = None
+                break
+            out.append(q)
+        self._cart_cache[key] = out
+        return out
+
+    def _fail(self) -> None:
+        self.find_path_failures += 1
+        return None
+
+    def transition(self, parent: Node, child: Node, c: Candidate) -> Transition | None:
+        """Find_Path plus the candidate's plan-level description."""
+        t = self.find_path(parent, child)
+        if t is None:
+            return None
+        t.kind, t.edge_type, t.arms, t.comment = c.kind, c.edge_type, tuple(c.arms), c.comment
+        return t
+
+
+__all__ = ["ANGLE_TOLERANCE", "Candidate", "Deadline", "Expander", "GOAL", "GOAL_POSE", "Node", "Query",
+           "RESOLUTION", "START", "START_POSE", "SearchTimeout", "Transition"]

@@ -1,0 +1,234 @@
+"""The ROS-free planning core behind /gmam/plan_manipulation.
+
+:class:`Planner` holds one cell's workcell, automaton and preprocessing artifacts and answers
+:class:`PlanningRequest`s with a :class:`PlanResult`.  Every request is validated first; no
+input makes :meth:`Planner.plan` raise (unexpected failures come back as INTERNAL_ERROR).
+
+Validation, in order, each message naming the field:
+
+* ``method``: "" (= gmam), "gmam" or "random_mmp";
+* ``timeout``: finite and >= 0 (0 = the cell's ``planner.timeout``);
+* ``goal_tolerance``: finite and >= 0 (0 = the cell's ``planner.goal_tolerance``);
+* ``object_start`` / ``object_goal``: finite numbers, a unit quaternion (|1 - |q|| <= 1e-3),
+  the object resting on a support surface of the cell (upright, its bottom face at the
+  surface's top within :data:`REST_HEIGHT_TOLERANCE`, its footprint inside the top face) and
+  free of the static scene there;
+* reachability (UNREACHABLE): some k-arm set has a collision-free IK grasp at the start pose,
+  and some k-arm set at the goal pose.
+"""
+from __future__ import annotations
+
+import enum
+import math
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+
+from .artifacts import Artifacts
+from .automaton import Automaton, build_automaton
+from .cell import Cell
+from .expansion import GOAL_POSE, START_POSE, Deadline, Expander, Query, SearchTimeout
+from .geometry import Pose, quat_to_matrix
+from .plan import Plan, PlanStatistics, Trajectory
+from .roadmap import RoadmapGraph
+from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
+from .timing import workcell_joint_names
+
+METHODS = ("gmam", "random_mmp")
+QUATERNION_TOLERANCE = 1e-3
+REST_HEIGHT_TOLERANCE = 0.01  # m, bottom face vs (surface top + 2 mm)
+REST_GAP = 0.002  # stable poses sit 2 mm above their surface
+UPRIGHT_TOLERANCE = 0.05  # rad, object z axis vs vertical
+
+
+class Status(enum.IntEnum):
+    """The PlanManipulation.srv response codes."""
+    SUCCESS = 0
+    INVALID_REQUEST = 1
+    UNREACHABLE = 2
+    TIMEOUT = 3
+    NOT_READY = 4
+    INTERNAL_ERROR = 5
+
+
+@dataclass
+class PlanningRequest:
+    object_start: Pose
+    object_goal: Pose
+    goal_tolerance: float = 0.0  # m; 0 = cell default
+    method: str = "gmam"
+    timeout: float = 0.0  # s; 0 = cell default
+    seed: int = 0
+
+
+@dataclass
+class PlanResult:
+    status: Status
+    message: str
+    plan: Plan | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.status == Status.SUCCESS
+
+
+class RequestError(ValueError):
+    def __init__(self, field: str, reason: str):
+        self.field, self.reason = field, reason
+        super().__init__(f"{field}: {reason}")
+
+
+class Planner:
+    def __init__(self, cell: Cell, workcell, automaton: Automaton, artifacts: Artifacts,
+                 per_edge: int = 2, goal_bias: float = 0.1):
+        self.cell, self.wc, self.automaton, self.artifacts = cell, workcell, automaton, artifacts
+        self.per_edge, self.goal_bias = per_edge, goal_bias
+        self.graphs = {a: RoadmapGraph(artifacts.roadmaps[a]) for a in cell.arms}
+        # the home configurations the roadmaps were built with
+        self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in cell.arms}
+        # Random-MMP explores the full set of transitions: complete SIGs, no pruning.
+        self.full_automaton = build_automaton(cell.arms, cell.k, None, None)
+
+    # ---- validation ----------------------------------------------------------------------
+
+    def _check_pose(self, field: str, pose) -> Pose:
+        try:
+            p = np.asarray(pose.position, dtype=float).reshape(-1)
+            q = np.asarray(pose.orientation, dtype=float).reshape(-1)
+        except (AttributeError, TypeError, ValueError):
+            raise RequestError(field, "not a pose (position (3,), orientation xyzw (4,))")
+        if p.shape != (3,) or q.shape != (4,):
+            raise RequestError(field, f"expected position (3,) and orientation (4,), got {p.shape} and {q.shape}")
+        if not np.all(np.isfinite(p)):
+            raise RequestError(field, f"position has non-finite values {p.tolist()}")
+        if not np.all(np.isfinite(q)):
+            raise RequestError(field, f"orientation has non-finite values {q.tolist()}")
+        norm = float(np.linalg.norm(q))
+        if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+            raise RequestError(field, f"orientation is not a unit quaternion (norm {norm:.6g}, "
+                                      f"tolerance {QUATERNION_TOLERANCE})")
+        pose = Pose(p.copy(), q / norm)
+        self._check_resting(field, pose)
+        return pose
+
+    def resting_surface(self, pose: Pose) -> tuple[str | None, str]:
+        """The support surface the object rests on at ``pose``, or (None, why not)."""
+        obj = self.cell.obj
+        assert obj is not None
+        sx, sy, sz = obj.size
+        r = quat_to_matrix(pose.orientation)
+        tilt = math.acos(min(1.0, abs(float(r[2, 2]))))
+        if tilt > UPRIGHT_TOLERANCE:
+            return None, f"the object is not upright (tilted {math.degrees(tilt):.1f} deg)"
+        bottom = float(pose.position[2]) - sz / 2
+        corners = np.array([[x, y, -np.sign(r[2, 2]) * sz / 2] for x in (-sx / 2, sx / 2) for y in (-sy / 2, sy / 2)])
+        world = corners @ r.T + pose.position
+        reasons = []
+        for name in self.cell.support_surfaces:
+            box = self.cell.obstacle(name)
+            gap = bottom - (box.top + REST_GAP)
+            if abs(gap) > REST_HEIGHT_TOLERANCE:
+                reasons.append(f"{name}: bottom {bottom:.3f} m vs top {box.top:.3f} m")
+                continue
+            c, s = math.cos(-box.yaw), math.sin(-box.yaw)
+            local = world[:, :2] - np.asarray(box.position[:2])
+            local = local @ np.array([[c, s], [-s, c]])
+            half = np.asarray(box.size[:2]) / 2
+            if np.any(np.abs(local) > half + 1e-9):
+                reasons.append(f"{name}: footprint not inside the top face")
+                continue
+            return name, ""
+        return None, "not resting on a support surface (" + "; ".join(reasons) + ")"
+
+    def _check_resting(self, field: str, pose: Pose) -> None:
+        surface, why = self.resting_surface(pose)
+        if surface is None:
+            raise RequestError(field, why)
+        if not self.wc.state_valid(self.home, pose, None):
+            pairs = [p for p in self.wc.colliding_pairs() if "object" in p[:2]]
+            what = ", ".join(sorted({b if a == "object" else a for a, b, _ in pairs})) or "the workcell"
+            raise RequestError(field, f"the object at this pose on '{surface}' collides with {what}")
+
+    @staticmethod
+    def _number(field: str, value, default: float) -> float:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise RequestError(field, f"expected a number, got {value!r}")
+        if not math.isfinite(v):
+            raise RequestError(field, f"must be finite, got {v}")
+        if v < 0:
+            raise RequestError(field, f"must be >= 0 (0 = default), got {v}")
+        return v if v > 0 else default
+
+    # ---- planning ------------------------------------------------------------------------
+
+    def plan(self, request: PlanningRequest) -> PlanResult:
+        try:
+            return self._plan(request)
+        except RequestError as exc:
+            return PlanResult(Status.INVALID_REQUEST, str(exc))
+        except SearchTimeout:
+            return PlanResult(Status.TIMEOUT, "timed out before the search started")
+        except Exception as exc:  # noqa: BLE001 - must not crash on any input
+            tb = traceback.format_exc(limit=3)
+            return PlanResult(Status.INTERNAL_ERROR, f"internal error: {exc!r}\n{tb}")
+        finally:
+            try:
+                self.wc.set_configs(self.home)
+            except Exception:  # noqa: BLE001
+                pass
+
+    def _plan(self, req: PlanningRequest) -> PlanResult:
+        method = getattr(req, "method", "gmam")
+        method = "gmam" if method in ("", None) else method
+        if method not in METHODS:
+            raise RequestError("method", f"unknown method {method!r} (expected one of {', '.join(METHODS)})")
+        timeout = self._number("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
+        tolerance = self._number("goal_tolerance", getattr(req, "goal_tolerance", 0.0), self.cell.planner.goal_tolerance)
+        try:
+            seed = int(getattr(req, "seed", 0))
+        except (TypeError, ValueError):
+            raise RequestError("seed", f"expected an integer, got {req.seed!r}")
+        deadline = Deadline(timeout)
+        start = self._check_pose("object_start", req.object_start)
+        goal = self._check_pose("object_goal", req.object_goal)
+        rng = np.random.default_rng(seed % (2 ** 63))
+        automaton = self.automaton if method == "gmam" else self.full_automaton
+        ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
+                      per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
+                      graphs=self.graphs)
+        start_sets = ex.reachable_sets(START_POSE)
+        if not start_sets:
+            return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "
+                                                  "(IK over the grasp family) at the start pose")
+        goal_sets = ex.reachable_sets(GOAL_POSE)
+        if not goal_sets:
+            return PlanResult(Status.UNREACHABLE, "object_goal: no k-arm set has a collision-free grasp "
+                                                  "(IK over the grasp family) at the goal pose")
+        if start.distance(goal) <= tolerance and start.angle(goal) <= ex.query.angle_tolerance:
+            return PlanResult(Status.SUCCESS, "the object already rests at the goal", self._empty_plan(start, method))
+        if method == "gmam":
+            search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets))
+        else:
+            from .random_mmp import RandomMMP
+            search = RandomMMP(ex, goal_bias=self.goal_bias)
+        result = search.run()
+        if result.status == SEARCH_SUCCESS:
+            return PlanResult(Status.SUCCESS, result.message, result.plan)
+        if result.status == SEARCH_TIMEOUT:
+            return PlanResult(Status.TIMEOUT, result.message)
+        if result.status == EXHAUSTED:
+            return PlanResult(Status.UNREACHABLE, result.message)
+        return PlanResult(Status.INTERNAL_ERROR, result.message)
+
+    def _empty_plan(self, pose: Pose, method: str) -> Plan:
+        arms = list(self.cell.arms)
+        q = np.concatenate([self.home[a] for a in arms])[None, :]
+        traj = Trajectory(workcell_joint_names(self.wc, arms), np.zeros(1), q,
+                          np.array([pose.as_list()]), [""])
+        return Plan([], traj, PlanStatistics(method=method))
+
+
+__all__ = ["METHODS", "PlanResult", "Planner", "PlanningRequest", "RequestError", "Status"]

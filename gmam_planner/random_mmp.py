@@ -1,0 +1,127 @@
+"""Random-MMP (Hauser & Ng-Thow-Hing, IJRR 2011), the comparator of Section V.
+
+What follows the original
+-------------------------
+* A tree of (mode, configuration) nodes rooted at the start.  Each iteration picks a tree
+  node at random with a weight that favours nodes expanded fewer times
+  (w = 1 / (1 + expansions)), picks a random adjacent mode (an automaton edge of the node's
+  state), samples a transition configuration into that mode, plans the single-mode path to
+  it, and adds the new node to the tree when the path exists.
+* Goal bias: with probability ``goal_bias`` the iteration instead tries a goal-directed
+  transition (carry the object to the goal pose, or release it there) from a random tree node
+  that offers one.
+* No heuristic, no cost-based rewiring: the first path that reaches the goal is returned.
+
+What differs (so that the comparison isolates the search, as in the paper's evaluation)
+---------------------------------------------------------------------------------------
+* Modes: the complete manipulation graph for the cell's k, i.e. G_MAM built with complete
+  SIGs (no SIG_s / SIG_h pruning).  Mode transitions that the SIGs would have pruned are all
+  offered; the exhaustive "any subset grasps" graph is not used because with a fixed k the
+  other subsets cannot carry the object anyway.
+* Transition configurations come from the SAME precomputed stable poses, handoffs and grasps
+  as G_MAM (plus online IK for the query's poses and held grasps), and single-mode paths from
+  the SAME per-arm roadmaps with the SAME online collision checks (:mod:`expansion`).  The
+  original samples transition configurations and plans with a fresh sampling-based planner
+  per mode.  Consequence: handoff states whose SIG_h edge is absent have no precomputed
+  handoff poses, so those modes offer no transitions here.
+* The original's post-processing (shortcutting) is not applied, as for G_MAM.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .expansion import GOAL, GOAL_POSE, Expander, Node, SearchTimeout
+from .plan import PlanStatistics
+from .search import EXHAUSTED, SUCCESS, TIMEOUT, SearchResult, build_plan
+
+
+class RandomMMP:
+    method = "random_mmp"
+
+    def __init__(self, expander: Expander, goal_bias: float = 0.1, max_iterations: int | None = None):
+        self.ex, self.goal_bias, self.max_iterations = expander, goal_bias, max_iterations
+        self.iterations = 0
+
+    def _goal_candidates(self, n: Node):
+        out = []
+        for edge_type, edge in self.ex.edges_for(n):
+            if edge_type not in ("release", "transfer", "handoff_transfer"):
+                continue
+            for c in self.ex.candidates(n, edge_type, edge):
+                if (c.to_state == GOAL or c.pose_key == GOAL_POSE) and c.descriptor not in n.tried:
+                    out.append(c)
+        return out
+
+    def run(self) -> SearchResult:
+        ex, rng = self.ex, self.ex.rng
+        t0 = time.monotonic()
+        checks0 = ex.wc.checks
+        stats = PlanStatistics(method=self.method)
+        root = ex.start_node()
+        tree: list[Node] = [root]
+        in_tree = {root.key}
+        dead: set[int] = set()  # nodes with no untried transition left
+
+        def finish(status: str, message: str) -> SearchResult:
+            stats.search_time = time.monotonic() - t0
+            stats.expansions = self.iterations
+            stats.collision_checks = ex.wc.checks - checks0
+            return SearchResult(status, message, None, stats)
+
+        try:
+            while True:
+                ex.deadline.check()
+                if self.max_iterations is not None and self.iterations >= self.max_iterations:
+                    return finish(EXHAUSTED, f"no plan after {self.iterations} iterations")
+                live = [n for n in tree if n.serial not in dead]
+                if not live:
+                    return finish(EXHAUSTED, f"tree exhausted after {self.iterations} iterations "
+                                             f"({len(tree)} nodes): no plan over the precomputed poses and grasps")
+                self.iterations += 1
+                pick = None
+                if rng.random() < self.goal_bias:
+                    offers = [(n, c) for n in live for c in self._goal_candidates(n)]
+                    if offers:
+                        n, c = offers[int(rng.integers(len(offers)))]
+                        pick = (n, [c])
+                if pick is None:
+                    w = np.array([1.0 / (1.0 + n.expanded) for n in live])
+                    n = live[int(rng.choice(len(live), p=w / w.sum()))]
+                    edges = [e for e in ex.edges_for(n)
+                             if any(c.descriptor not in n.tried for c in ex.candidates(n, *e))]
+                    if not edges:
+                        dead.add(n.serial)
+                        continue
+                    edge_type, edge = edges[int(rng.integers(len(edges)))]
+                    pick = (n, ex.ordered_candidates(n, edge_type, edge))
+                n, ordered = pick
+                n.expanded += 1
+                got = ex.sample(n, ordered, 1)
+                if not got:
+                    continue
+                child, cand = got[0]
+                if child.key in in_tree:
+                    continue  # a tree: configurations already reached are not re-parented
+                tr = ex.transition(n, child, cand)
+                if tr is None:
+                    continue
+                child.parent, child.transition, child.cost = n, tr, n.cost + tr.cost
+                n.children.append(child)
+                tree.append(child)
+                in_tree.add(child.key)
+                if ex.is_goal(child):
+                    stats.search_time = time.monotonic() - t0
+                    stats.expansions = self.iterations
+                    stats.collision_checks = ex.wc.checks - checks0
+                    plan = build_plan(ex, child, stats)
+                    stats.search_time = time.monotonic() - t0
+                    return SearchResult(SUCCESS, f"plan found: {stats.transitions} transitions, "
+                                                 f"{plan.trajectory.duration:.2f} s", plan, stats)
+        except SearchTimeout:
+            return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
+                                   f"({self.iterations} iterations, {len(tree)} nodes)")
+
+
+__all__ = ["RandomMMP"]

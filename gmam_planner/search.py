@@ -1,0 +1,228 @@
+"""Algorithm 2: the A*-like online search of G_MAM with inflated heuristics (Section IV.B).
+
+::
+
+    v_s.expanded <- 0; v_s.cost <- 0; P <- {v_s}
+    while not goal_found:
+        u <- peek_min(P)                       # min of cost + (1 + expanded) * h
+        for o in expand(u):                    # Expander.children: sampled, new ones only
+            path <- Find_Path(u, o)            # Expander.find_path: per-arm roadmap queries
+            if path and u.cost + path.cost < o.cost:
+                o.pred <- u; o.heuristic <- (1 + o.expanded) * h(o)
+                if o = v_g: goal_found <- true
+                update_cost(o)                 # the whole subtree of o
+        u.expanded += 1; u.heuristic <- (1 + u.expanded) * h(u); reheap(P)
+    return trace_path(v_g)
+
+Nodes are never removed from the open set, except (a practical necessity the paper does not
+discuss) a node none of whose children are left untried: expanding it again could never
+produce anything, and with h = 0 it would be selected forever.  When every open node is
+exhausted the search reports EXHAUSTED.  Priorities are recomputed at each selection (a
+linear scan, the "reheap"); ties go to the older node, so the search is deterministic for a
+seed.
+
+h(node), in seconds: cost-to-go over the automaton.  Dijkstra on the automaton states with
+edge weights c_{U,V} (rad of C-space path length from preprocessing), starting from the
+stable states whose arms can grasp the goal pose at cost c_{G,G} (their transfer to the goal),
+divided by the slowest joint velocity limit.  0 at the goal node and for a node holding the
+object at the goal (only the release is left); the start node takes the best stable state
+that can grasp the start pose.
+"""
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .expansion import GOAL, START, START_POSE, GOAL_POSE, Deadline, Expander, Node, SearchTimeout
+from .plan import ModeTransition, Plan, PlanStatistics
+from .timing import time_segments
+
+SUCCESS, TIMEOUT, EXHAUSTED = "success", "timeout", "exhausted"
+
+
+@dataclass
+class SearchResult:
+    status: str  # SUCCESS | TIMEOUT | EXHAUSTED
+    message: str
+    plan: Plan | None
+    statistics: PlanStatistics
+
+
+class AutomatonHeuristic:
+    """h(node) from the precomputed c_{U,V} (see the module docstring)."""
+
+    def __init__(self, expander: Expander, goal_sets: list[tuple[str, ...]], start_sets: list[tuple[str, ...]]):
+        ex = expander
+        aut, heur = ex.aut, ex.art.heuristic
+        n = len(aut.states)
+        names = [s.name for s in aut.states]
+        cost = np.full((n, n), np.inf)
+        if heur is not None:
+            idx = {nm: i for i, nm in enumerate(heur.state_names)}
+            for i, a in enumerate(names):
+                for j, b in enumerate(names):
+                    if a in idx and b in idx:
+                        cost[i, j] = float(heur.costs[idx[a], idx[b]])
+        finite = cost[np.isfinite(cost)]
+        fallback = float(np.max(finite)) if finite.size else 1.0  # unknown pair: pessimistic
+        cost[~np.isfinite(cost)] = 2.0 * fallback
+        self.vslow = float(min(np.min(ex.vmax[a]) for a in ex.arms))
+        dist = np.full(n, np.inf)
+        heap: list[tuple[float, int]] = []
+        for s in goal_sets:
+            i = aut.index(_stable_name(s))
+            dist[i] = min(dist[i], cost[i, i])
+            heapq.heappush(heap, (dist[i], i))
+        adj: dict[int, set[int]] = {i: set() for i in range(n)}
+        for e in aut.edges:
+            if e.source != e.target:
+                adj[e.source].add(e.target)
+                adj[e.target].add(e.source)
+        while heap:
+            d, y = heapq.heappop(heap)
+            if d > dist[y]:
+                continue
+            for x in sorted(adj[y]):
+                nd = d + cost[x, y]
+                if nd < dist[x]:
+                    dist[x] = nd
+                    heapq.heappush(heap, (nd, x))
+        finite_d = dist[np.isfinite(dist)]
+        self.unreachable = 10.0 * (float(np.max(finite_d)) if finite_d.size else 1.0) + 10.0
+        self.dist = {names[i]: (float(dist[i]) if np.isfinite(dist[i]) else self.unreachable) / self.vslow
+                     for i in range(n)}
+        self.start_h = min((self.dist[_stable_name(s)] for s in start_sets), default=self.unreachable / self.vslow)
+        self.expander = ex
+
+    def __call__(self, node: Node) -> float:
+        if node.state == GOAL:
+            return 0.0
+        if node.state == START:
+            return self.start_h
+        if not node.pose_key[0] == "handoff" and self.expander.is_goal_pose(node.pose_key):
+            return 0.0
+        return self.dist[node.state]
+
+
+def _stable_name(arm_set) -> str:
+    from .automaton import stable_name
+    return stable_name(tuple(arm_set))
+
+
+# ---- plan assembly (shared with Random-MMP) ------------------------------------------------
+
+def trace(goal: Node) -> list[Node]:
+    chain = [goal]
+    while chain[-1].parent is not None:
+        chain.append(chain[-1].parent)
+    return chain[::-1]
+
+
+def build_plan(expander: Expander, goal: Node, statistics: PlanStatistics) -> Plan:
+    chain = trace(goal)
+    segments = []
+    transitions: list[ModeTransition] = []
+    t = 0.0
+    for node in chain[1:]:
+        tr = node.transition
+        assert tr is not None
+        segments.extend(tr.segments)
+        transitions.append(ModeTransition(tr.kind, list(tr.arms), tr.from_state, tr.to_state, t, t + tr.cost,
+                                          tr.cost, tr.comment))
+        t += tr.cost
+    trajectory = time_segments(expander.wc, segments)
+    statistics.transitions = len(transitions)
+    statistics.path_duration = trajectory.duration
+    return Plan(transitions, trajectory, statistics)
+
+
+def _reparent(o: Node, u: Node, tr) -> None:
+    if o.parent is not None:
+        try:
+            o.parent.children.remove(o)
+        except ValueError:
+            pass
+    o.parent, o.transition = u, tr
+    u.children.append(o)
+
+
+def update_cost(o: Node) -> None:
+    """Propagate o's new cost to its whole subtree."""
+    stack = [o]
+    while stack:
+        n = stack.pop()
+        if n.parent is not None and n.transition is not None:
+            n.cost = n.parent.cost + n.transition.cost
+        stack.extend(n.children)
+
+
+class GmamSearch:
+    """Algorithm 2 on one query.  ``max_expansions`` (optional) bounds the loop for tests."""
+
+    method = "gmam"
+
+    def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None):
+        self.ex, self.h, self.max_expansions = expander, heuristic, max_expansions
+        self.expansions = 0
+
+    def run(self) -> SearchResult:
+        ex = self.ex
+        t0 = time.monotonic()
+        checks0 = ex.wc.checks
+        stats = PlanStatistics(method=self.method)
+        start = ex.start_node()
+        start.h = self.h(start)
+        open_set: list[Node] = [start]
+        exhausted: set[int] = set()
+        goal: Node | None = None
+
+        def finish(status: str, message: str, plan: Plan | None = None) -> SearchResult:
+            stats.search_time = time.monotonic() - t0
+            stats.expansions = self.expansions
+            stats.collision_checks = ex.wc.checks - checks0
+            return SearchResult(status, message, plan, stats)
+
+        try:
+            while goal is None:
+                ex.deadline.check()
+                live = [n for n in open_set if n.serial not in exhausted]
+                if not live or (self.max_expansions is not None and self.expansions >= self.max_expansions):
+                    return finish(EXHAUSTED, f"search space exhausted after {self.expansions} expansions "
+                                             f"({len(open_set)} nodes): no plan over the precomputed poses and grasps")
+                u = min(live, key=lambda n: (n.cost + (1 + n.expanded) * n.h, n.serial))
+                kids = ex.children(u)
+                if not kids:
+                    exhausted.add(u.serial)
+                for o, cand in kids:
+                    tr = ex.transition(u, o, cand)
+                    if tr is None:
+                        continue
+                    if u.cost + tr.cost < o.cost:
+                        new = math.isinf(o.cost)
+                        _reparent(o, u, tr)
+                        o.h = self.h(o)  # priority (1 + o.expanded) * h(o) is formed at selection
+                        if new:
+                            open_set.append(o)
+                        if ex.is_goal(o):
+                            goal = o
+                        update_cost(o)
+                u.expanded += 1
+                self.expansions += 1
+            stats.search_time = time.monotonic() - t0
+            stats.expansions = self.expansions
+            stats.collision_checks = ex.wc.checks - checks0
+            plan = build_plan(ex, goal, stats)
+            stats.search_time = time.monotonic() - t0
+            return SearchResult(SUCCESS, f"plan found: {stats.transitions} transitions, "
+                                         f"{plan.trajectory.duration:.2f} s", plan, stats)
+        except SearchTimeout:
+            return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
+                                   f"({self.expansions} expansions, {len(open_set)} nodes)")
+
+
+__all__ = ["AutomatonHeuristic", "EXHAUSTED", "GmamSearch", "SUCCESS", "SearchResult", "TIMEOUT", "build_plan",
+           "trace", "update_cost"]
