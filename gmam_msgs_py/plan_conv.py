@@ -176,13 +176,25 @@ def plan_from_msgs(transitions: Iterable, trajectory, statistics, object_poses=N
 
 
 def fill_response(response, plan: Plan, frame_id: str = "world"):
-    """Set ``transitions``, ``trajectory`` and ``statistics`` of a ``PlanManipulation`` response."""
+    """Set ``transitions``, ``trajectory``, ``statistics``, ``object_poses`` and ``holding`` of a
+    ``PlanManipulation`` response."""
     response.transitions, response.trajectory, response.statistics = plan_to_msgs(plan, frame_id)
+    traj = plan.trajectory
+    response.object_poses = [pose_to_msg(traj.object_pose(i)) for i in range(len(traj.times))]
+    response.holding = list(traj.holding)
     return response
 
 
+def plan_from_response(response) -> Plan:
+    """The :class:`Plan` a ``PlanManipulation`` response carries (object poses included)."""
+    poses = [[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
+              p.orientation.z, p.orientation.w] for p in response.object_poses]
+    return plan_from_msgs(response.transitions, response.trajectory, response.statistics,
+                          poses if poses else None, list(response.holding))
+
+
 __all__ = [
-    "duration_from_msg", "duration_to_msg", "fill_response", "float64_array", "plan_from_msgs",
+    "duration_from_msg", "duration_to_msg", "fill_response", "plan_from_response", "float64_array", "plan_from_msgs",
     "plan_to_msgs", "pose_from_msg", "pose_to_msg", "seconds_to_sec_nsec", "statistics_from_msg",
     "statistics_to_msg", "to_numpy", "trajectory_from_msg", "trajectory_to_msg", "transition_from_msg",
     "transition_to_msg", "uint32_array",
