@@ -1,0 +1,80 @@
+"""The preprocessing pipeline on the shelves cell with small counts, and its cache."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gmam_planner.preprocess import preprocess, roadmap_seeds
+from gmam_planner.roadmap import RoadmapGraph
+
+from test_primitives import small_cell
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    cache = tmp_path_factory.mktemp("cache")
+    cell = small_cell("shelves")
+    artifacts, report = preprocess(cell, cache_dir=cache, progress=False, jobs=1)
+    return cell, cache, artifacts, report
+
+
+def test_report(run):
+    cell, cache, artifacts, report = run
+    assert not report.loaded_from_cache
+    assert set(report.times) >= {"stable_poses", "handoffs", "roadmaps", "heuristic", "total"}
+    assert report.counts["stable_poses"] == len(artifacts.stable_poses) > 0
+    assert set(report.roadmaps) == set(cell.arms)
+    assert any("roadmap left" in line for line in report.lines())
+    assert report.as_dict()["loaded_from_cache"] is False
+
+
+def test_seeds_are_roadmap_vertices(run):
+    cell, cache, artifacts, report = run
+    for arm in cell.arms:
+        g = RoadmapGraph(artifacts.roadmaps[arm])
+        assert len(g.vertices) >= cell.preprocessing.roadmap_milestones
+        for q in roadmap_seeds(artifacts, arm):
+            assert g.vertex_of(q) is not None
+
+
+def test_roadmap_edges_collision_free_fine(run):
+    from gmam_planner.workcell import Workcell
+    cell, cache, artifacts, report = run
+    wc = Workcell(cell)
+    rng = np.random.default_rng(0)
+    try:
+        for arm, rm in artifacts.roadmaps.items():
+            pick = rng.choice(len(rm.edges), min(15, len(rm.edges)), replace=False)
+            for a, b in rm.edges[pick]:
+                assert wc.motion_valid(arm, rm.vertices[a], rm.vertices[b], resolution=0.01)
+    finally:
+        wc.close()
+
+
+def test_heuristic_covers_automaton(run):
+    cell, cache, artifacts, report = run
+    h = artifacts.heuristic
+    assert h.state_names == ["left", "right", "left|right"]
+    assert h.costs.shape == (3, 3) and np.all(h.costs >= 0)
+    # 40 milestones do not connect every shelf configuration: some pairs may be inf, not all
+    off = h.costs[~np.eye(3, dtype=bool)]
+    assert np.isfinite(off).any()
+
+
+def test_cache_hit_second_run(run):
+    cell, cache, artifacts, report = run
+    again, rep2 = preprocess(cell, cache_dir=cache, progress=False, jobs=1)
+    assert rep2.loaded_from_cache and rep2.total_time < 3.0
+    assert len(again.stable_poses) == len(artifacts.stable_poses)
+    for arm in cell.arms:
+        np.testing.assert_array_equal(again.roadmaps[arm].vertices, artifacts.roadmaps[arm].vertices)
+    np.testing.assert_array_equal(again.heuristic.costs, artifacts.heuristic.costs)
+
+
+def test_parallel_roadmaps_match_serial(run):
+    from gmam_planner.preprocess import _Bars, build_roadmaps
+    cell, cache, artifacts, report = run
+    par = build_roadmaps(cell, artifacts, 2, _Bars(False))
+    for arm in cell.arms:
+        np.testing.assert_array_equal(par[arm].vertices, artifacts.roadmaps[arm].vertices)
+        np.testing.assert_array_equal(par[arm].edges, artifacts.roadmaps[arm].edges)
