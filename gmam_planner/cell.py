@@ -17,6 +17,7 @@ ArmSet = tuple[str, ...]  # k arm names, always in the order of ``Cell.arms``
 SigEdge = tuple[ArmSet, ArmSet]
 
 ROBOT_MODELS = ("baxter",)
+RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 ARM_SIDES = ("left", "right")
 
 
@@ -107,8 +108,13 @@ class Cell:
         raise KeyError(name)
 
     def digest(self) -> str:
-        """Stable hash of every parameter that defines the cell (cache key, bag metadata)."""
-        canonical = json.dumps(self.params, sort_keys=True, default=str).encode()
+        """Stable hash of the parameters that determine the preprocessing artifacts.
+
+        Run-time settings (``planner.*``, ``preprocessing.jobs``, ``preprocessing.cache_dir``)
+        are left out: changing them must not invalidate the cache.
+        """
+        relevant = {k: v for k, v in self.params.items() if k not in RUNTIME_ONLY and not k.startswith("planner.")}
+        canonical = json.dumps(relevant, sort_keys=True, default=str).encode()
         return hashlib.sha256(canonical).hexdigest()
 
 
