@@ -1,0 +1,586 @@
+"""The paper's evaluation (Section V, Fig. 12): every method on the same random queries.
+
+:func:`run_bench` generates ``queries`` random queries from ``seed`` with
+:func:`~gmam_planner.queries.random_queries`, runs every method on every query with the same
+time limit, and returns the results document that :func:`write_outputs` stores as
+``results.json`` (atomically), ``summary.md`` and plots.
+
+In process (the default) the queries are solved by ``jobs`` worker processes started with the
+'spawn' context (pybullet clients do not survive ``fork``); each worker builds its own
+Workcell and loads the artifacts from the preprocessing cache once (the parent runs the
+preprocessing first, so the cache is filled exactly once).  With ``via_service`` the three
+nodes are launched and every query goes, sequentially, through ``/gmam/plan_manipulation``.
+
+Statistics as the paper computes them (Fig. 12 caption): means -- and the median search time --
+over the queries solved by *all* methods run; timeout and success rates over all queries.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import multiprocessing as mp
+import os
+import platform
+import shlex
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from .params import ParameterError
+
+METHODS = ("gmam", "random_mmp")
+METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP"}
+
+# Fig. 12 of the paper (350+ experiments per environment, 15 min timeout).
+PAPER_FIG12 = {
+    "shelves": {
+        "gmam": {"mean_search_time": 7.41, "mean_expansions": 31.12, "mean_path_duration": 11.95,
+                 "mean_transitions": 4.39, "timeout_rate": 0.0},
+        "random_mmp": {"mean_search_time": 13.31, "mean_expansions": 38.78, "mean_path_duration": 50.75,
+                       "mean_transitions": 10.00, "timeout_rate": 0.0},
+    },
+    "table": {
+        "gmam": {"mean_search_time": 321.45, "mean_expansions": 142.43, "mean_path_duration": 17.08,
+                 "mean_transitions": 5.70, "timeout_rate": 0.0982},
+        "random_mmp": {"mean_search_time": 379.44, "mean_expansions": 271.45, "mean_path_duration": 75.09,
+                       "mean_transitions": 14.28, "timeout_rate": 0.0172},
+    },
+}
+PAPER_TIMEOUT = 900.0  # s
+
+# status codes of PlanManipulation.srv / planner.Status
+STATUS_NAMES = {0: "SUCCESS", 1: "INVALID_REQUEST", 2: "UNREACHABLE", 3: "TIMEOUT", 4: "NOT_READY",
+                5: "INTERNAL_ERROR"}
+TIMEOUT_STATUS = 3
+
+ROW_FIELDS = ("query", "method", "status", "status_code", "message", "success", "timed_out", "search_time",
+              "expansions", "path_duration", "transitions", "collision_checks", "wall_time", "plan_seed")
+SUMMARY_FIELDS = ("median_search_time", "mean_search_time", "mean_expansions", "mean_path_duration",
+                  "mean_transitions", "timeout_rate", "success_rate")
+MESSAGE_LIMIT = 500
+
+
+@dataclass
+class BenchConfig:
+    params: str
+    queries: int = 100
+    seed: int = 0
+    timeout: float = 60.0
+    methods: tuple[str, ...] = METHODS
+    jobs: int | None = None  # None = os.cpu_count()
+    out: str = "bench_results"
+    via_service: bool = False
+    cache_dir: str | None = None  # None = the cell's preprocessing.cache_dir
+    progress: bool = True
+    argv: Sequence[str] | None = None  # recorded in meta (default sys.argv)
+    service_wait: float = 900.0  # s to wait for the service (preprocessing may run first)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+# ---- arguments -------------------------------------------------------------------------------
+
+def parse_methods(text: str | Iterable[str]) -> tuple[str, ...]:
+    items = [m.strip() for m in (text.split(",") if isinstance(text, str) else text)]
+    if not items or any(not m for m in items):
+        raise ParameterError("--methods", text, f"expected a comma-separated list of {', '.join(METHODS)}")
+    for m in items:
+        if m not in METHODS:
+            raise ParameterError("--methods", text, f"unknown method '{m}' (methods are {', '.join(METHODS)})")
+    if len(set(items)) != len(items):
+        raise ParameterError("--methods", text, "a method is listed twice")
+    return tuple(items)
+
+
+def validate(config: BenchConfig):
+    """Check the arguments; returns the Cell.  Every error is a ParameterError naming the flag."""
+    if not isinstance(config.queries, int) or config.queries < 1:
+        raise ParameterError("--queries", config.queries, "must be an integer >= 1")
+    try:
+        timeout = float(config.timeout)
+    except (TypeError, ValueError):
+        raise ParameterError("--timeout", config.timeout, "must be a number of seconds") from None
+    if not math.isfinite(timeout) or timeout <= 0:
+        raise ParameterError("--timeout", config.timeout, "must be a finite number of seconds > 0")
+    config.methods = parse_methods(config.methods)
+    if config.jobs is None:
+        config.jobs = os.cpu_count() or 1
+    if not isinstance(config.jobs, int) or config.jobs < 1:
+        raise ParameterError("--jobs", config.jobs, "must be an integer >= 1")
+    out = Path(config.out)
+    if out.exists() and not out.is_dir():
+        raise ParameterError("--out", str(out), "exists and is not a directory")
+    from .cell import load_cell
+    try:
+        cell = load_cell(config.params, require_geometry=True)
+    except ParameterError as exc:
+        if exc.name == "params":  # the file itself: unreadable, not YAML, no ros__parameters
+            raise ParameterError("--params", config.params, exc.reason) from None
+        raise
+    return cell
+
+
+# ---- the summary (pure; tested on hand-made rows) -------------------------------------------
+
+def _mean(values: list[float]) -> float | None:
+    return float(statistics.fmean(values)) if values else None
+
+
+def _median(values: list[float]) -> float | None:
+    return float(statistics.median(values)) if values else None
+
+
+def summarize(rows: list[dict], methods: Sequence[str] | None = None) -> dict:
+    """Per-method statistics, as in Fig. 12.
+
+    Means and the median search time are over the queries solved by every method in
+    ``methods`` (default: the methods present in ``rows``); ``timeout_rate`` and
+    ``success_rate`` are fractions (0..1) of all queries.  Means over an empty set are None.
+    ``mean_service_overhead`` (rows with ``service_time``) is the mean of service_time minus
+    search_time over the same commonly solved queries.
+    """
+    if methods is None:
+        methods = list(dict.fromkeys(r["method"] for r in rows))
+    by = {(r["query"], r["method"]): r for r in rows}
+    queries = sorted({r["query"] for r in rows})
+    solved_by_all = [q for q in queries if all(by.get((q, m), {}).get("success") for m in methods)]
+    out: dict[str, dict] = {}
+    for m in methods:
+        mine = [r for r in rows if r["method"] == m]
+        common = [by[(q, m)] for q in solved_by_all]
+        n = len(mine)
+        s = {
+            "median_search_time": _median([r["search_time"] for r in common]),
+            "mean_search_time": _mean([r["search_time"] for r in common]),
+            "mean_expansions": _mean([r["expansions"] for r in common]),
+            "mean_path_duration": _mean([r["path_duration"] for r in common]),
+            "mean_transitions": _mean([r["transitions"] for r in common]),
+            "timeout_rate": sum(bool(r["timed_out"]) for r in mine) / n if n else None,
+            "success_rate": sum(bool(r["success"]) for r in mine) / n if n else None,
+            "queries": n,
+            "solved": sum(bool(r["success"]) for r in mine),
+            "timeouts": sum(bool(r["timed_out"]) for r in mine),
+            "solved_by_all": len(solved_by_all),
+        }
+        if any("service_time" in r for r in mine):
+            s["mean_service_overhead"] = _mean([r["service_time"] - r["search_time"] for r in common])
+        out[m] = s
+    return out
+
+
+# ---- solving ---------------------------------------------------------------------------------
+
+def plan_seed(seed: int, query: int) -> int:
+    """The planner seed of query ``query`` (the same for every method; fits the srv's uint32)."""
+    return (int(seed) * 1_000_003 + int(query)) % (2 ** 32)
+
+
+def _row(query: int, method: str, seed: int, code: int, message: str, stats, wall: float) -> dict:
+    success = code == 0
+    row = {"query": query, "method": method, "status": STATUS_NAMES.get(code, str(code)), "status_code": code,
+           "message": message[:MESSAGE_LIMIT], "success": success, "timed_out": code == TIMEOUT_STATUS,
+           # a solved query reports its search time; otherwise the time the call took
+           "search_time": float(stats.search_time) if success else wall,
+           "expansions": int(stats.expansions) if success else None,
+           "path_duration": float(stats.path_duration) if success else None,
+           "transitions": int(stats.transitions) if success else None,
+           "collision_checks": int(stats.collision_checks) if success else None,
+           "wall_time": wall, "plan_seed": seed}
+    return row
+
+
+_WORKER: dict[str, Any] = {}
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """Send fd 1 to /dev/null for a while (pybullet's URDF parsing output), then restore it."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        try:
+            sys.stdout.flush()
+        except ValueError:
+            pass
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def _silence_stdout() -> None:
+    """pybullet prints URDF parsing to fd 1 from C; keep the parent's terminal readable."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.close(devnull)
+    except OSError:
+        pass
+
+
+def _worker_init(params: str, cache_dir: str | None, quiet: bool = True) -> None:
+    if quiet:
+        _silence_stdout()
+    from .automaton import build_automaton
+    from .cell import load_cell
+    from .planner import Planner
+    from .preprocess import preprocess
+    from .workcell import Workcell
+    cell = load_cell(params, require_geometry=True)
+    artifacts, _ = preprocess(cell, cache_dir=cache_dir, progress=False, jobs=1)
+    wc = Workcell(cell)
+    _WORKER["planner"] = Planner(cell, wc, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h), artifacts)
+
+
+def _worker_solve(task: tuple) -> dict:
+    from .geometry import Pose
+    from .planner import PlanningRequest
+    from .plan import PlanStatistics
+    query, method, start, goal, timeout, seed = task
+    req = PlanningRequest(object_start=Pose.of(start[:3], start[3:]), object_goal=Pose.of(goal[:3], goal[3:]),
+                          goal_tolerance=0.0, method=method, timeout=timeout, seed=seed)
+    t0 = time.monotonic()
+    result = _WORKER["planner"].plan(req)
+    wall = time.monotonic() - t0
+    stats = result.plan.statistics if result.plan is not None else PlanStatistics(method=method)
+    return _row(query, method, seed, int(result.status), result.message, stats, wall)
+
+
+def _tasks(queries, methods, timeout, seed) -> list[tuple]:
+    return [(i, m, s.as_list(), g.as_list(), float(timeout), plan_seed(seed, i))
+            for i, (s, g) in enumerate(queries) for m in methods]
+
+
+def _bar(total: int, enabled: bool, desc: str):
+    from tqdm import tqdm
+    return tqdm(total=total, desc=desc, unit="plan", disable=not enabled, dynamic_ncols=True, file=sys.stderr)
+
+
+def _order(rows: list[dict], methods: Sequence[str]) -> list[dict]:
+    rank = {m: i for i, m in enumerate(methods)}
+    return sorted(rows, key=lambda r: (r["query"], rank[r["method"]]))
+
+
+def solve_in_process(config: BenchConfig, queries) -> list[dict]:
+    tasks = _tasks(queries, config.methods, config.timeout, config.seed)
+    ctx = mp.get_context("spawn")
+    rows: list[dict] = []
+    jobs = min(config.jobs or 1, len(tasks))
+    with ctx.Pool(jobs, initializer=_worker_init, initargs=(str(config.params), config.cache_dir)) as pool, \
+            _bar(len(tasks), config.progress, f"bench ({jobs} jobs)") as bar:
+        for row in pool.imap_unordered(_worker_solve, tasks, chunksize=1):
+            rows.append(row)
+            bar.update(1)
+            bar.set_postfix_str(f"q{row['query']} {row['method']}: {row['status']}")
+    return _order(rows, config.methods)
+
+
+def solve_via_service(config: BenchConfig, queries, log_path: Path) -> list[dict]:
+    """Launch the nodes and call /gmam/plan_manipulation for each (query, method), in turn."""
+    from .launcher import Launch
+    from .ros_client import PlanClient, make_request
+    tasks = _tasks(queries, config.methods, config.timeout, config.seed)
+    rows: list[dict] = []
+    with open(log_path, "w") as log, Launch(config.params, out=log) as launch:
+        client = PlanClient()
+        try:
+            if not client.wait(config.service_wait):
+                raise RuntimeError(f"service not available after {config.service_wait:.0f} s (log {log_path}); "
+                                   f"node failures: {launch.failed()}")
+            # Wait until the planner has its artifacts: an unknown method is rejected at once when ready.
+            from .geometry import Pose
+            probe = make_request(Pose.identity(), Pose.identity(), "__bench_probe__", 1.0, 0)
+            res = client.call_ready(probe, config.service_wait)
+            if res is None or res.status == 4:
+                raise RuntimeError(f"planner not ready after {config.service_wait:.0f} s (log {log_path})")
+            with _bar(len(tasks), config.progress, "bench (service)") as bar:
+                for query, method, start, goal, timeout, seed in tasks:
+                    req = make_request(Pose.of(start[:3], start[3:]), Pose.of(goal[:3], goal[3:]), method,
+                                       timeout, seed)
+                    t0 = time.monotonic()
+                    res = client.call(req, timeout + 120.0)
+                    rt = time.monotonic() - t0
+                    if res is None:
+                        row = _row(query, method, seed, 5, "no response from the service", None, rt)
+                    else:
+                        row = _row(query, method, seed, int(res.status), res.message, res.statistics, rt)
+                    row["service_time"] = rt
+                    rows.append(row)
+                    bar.update(1)
+                    bar.set_postfix_str(f"q{query} {method}: {row['status']}")
+                    failed = launch.failed()
+                    if failed:
+                        raise RuntimeError(f"node(s) exited during the bench: {failed} (log {log_path})")
+        finally:
+            client.close()
+    return _order(rows, config.methods)
+
+
+# ---- meta ------------------------------------------------------------------------------------
+
+def _version(dist: str) -> str | None:
+    from importlib import metadata
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def machine_info() -> dict:
+    cpu, mem = platform.processor() or None, None
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal:"):
+                mem = int(line.split()[1]) * 1024
+                break
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:
+        usable = None
+    return {"platform": platform.platform(), "machine": platform.machine(), "cpu_model": cpu,
+            "cores": os.cpu_count(), "usable_cores": usable, "memory_bytes": mem,
+            "hostname": platform.node()}
+
+
+def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocessing: dict | None) -> dict:
+    return {
+        "cell": cell.name, "params_file": str(config.params),
+        "params_sha256": hashlib.sha256(Path(config.params).read_bytes()).hexdigest(),
+        "cell_digest": cell.digest(),
+        "seed": config.seed, "queries": config.queries, "timeout": float(config.timeout),
+        "methods": list(config.methods), "jobs": config.jobs if not config.via_service else 1,
+        "via_service": config.via_service,
+        "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
+                     "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
+                     "python": platform.python_version()},
+        "machine": machine_info(),
+        "command": shlex.join(list(config.argv if config.argv is not None else sys.argv)),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+        "wall_time": wall_time,
+        "preprocessing": preprocessing,
+        "statistics": "means and median over queries solved by all methods; rates over all queries",
+        **config.extra,
+    }
+
+
+# ---- the bench -------------------------------------------------------------------------------
+
+def run_bench(config: BenchConfig, write: bool = True) -> dict:
+    """Validate, generate the queries, solve them, summarise; writes the outputs when ``write``."""
+    cell = validate(config)
+    started, t0 = time.time(), time.monotonic()
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    from .preprocess import preprocess
+    from .queries import random_queries
+    from .workcell import Workcell
+    pre = None
+    with quiet_stdout():
+        if not config.via_service:
+            # Fill the cache once here; the workers only load it.
+            _, report = preprocess(cell, cache_dir=config.cache_dir, progress=config.progress)
+            pre = {"loaded_from_cache": report.loaded_from_cache, "time": report.total_time, "key": report.key}
+        wc = Workcell(cell)
+        try:
+            queries = random_queries(cell, wc, config.queries, config.seed)
+        finally:
+            wc.close()
+    if config.via_service:
+        rows = solve_via_service(config, queries, out / "nodes.log")
+    else:
+        rows = solve_in_process(config, queries)
+    doc = {
+        "meta": meta(config, cell, time.monotonic() - t0, started, pre),
+        "queries": [{"index": i, "start": s.as_list(), "goal": g.as_list()} for i, (s, g) in enumerate(queries)],
+        "rows": rows,
+        "summary": summarize(rows, config.methods),
+    }
+    if write:
+        write_outputs(doc, out)
+    return doc
+
+
+# ---- outputs ---------------------------------------------------------------------------------
+
+def atomic_write(path: Path, data: bytes | str) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def write_outputs(doc: dict, out: Path) -> list[Path]:
+    """results.json, the plots, then summary.md; each written atomically."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plots = write_plots(doc, out)
+    atomic_write(out / "summary.md", summary_markdown(doc, [p.name for p in plots]))
+    atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    return [out / "results.json", out / "summary.md", *plots]
+
+
+def _fmt(v, unit: str = "", pct: bool = False) -> str:
+    if v is None:
+        return "n/a"
+    if pct:
+        return f"{100 * v:.2f}%"
+    return f"{v:.2f}{unit}"
+
+
+def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
+    meta, summary = doc["meta"], doc["summary"]
+    methods = meta["methods"]
+    cell = meta["cell"]
+    paper = PAPER_FIG12.get(str(cell).lower())
+    env = str(cell).capitalize()
+    head = ["Method"]
+    for m in methods:
+        head.append(f"{METHOD_LABELS[m]} (ours)")
+        if paper:
+            head.append(f"{METHOD_LABELS[m]} (paper, {env})")
+    rows = [("Search Time(s)", "mean_search_time", "s", False),
+            ("Expansions", "mean_expansions", "", False),
+            ("Path Quality(s)", "mean_path_duration", "s", False),
+            ("Transitions", "mean_transitions", "", False),
+            ("Timeouts(%)", "timeout_rate", "", True)]
+    lines = [f"# Benchmark: cell '{cell}'", "",
+             f"{meta['queries']} random queries (seed {meta['seed']}), time limit {meta['timeout']:g} s per query, "
+             f"methods {', '.join(methods)}, "
+             + ("through the ROS service" if meta.get("via_service") else f"{meta['jobs']} worker process(es)") + ".",
+             "", "Laid out like Fig. 12 of Dobson & Bekris (IROS 2015). As in the paper, the means are over the "
+             "queries solved by all methods; the timeout rate is over all queries.", "",
+             f"Queries solved by all methods: {summary[methods[0]]['solved_by_all']} of {meta['queries']}.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    any_method = summary[methods[0]]
+    for label, key, unit, pct in rows:
+        cells = [label]
+        for m in methods:
+            cells.append(_fmt(summary[m][key], unit, pct))
+            if paper:
+                cells.append(_fmt(paper[m][key], unit, pct))
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Also measured (not in Fig. 12):", "",
+              "| | " + " | ".join(METHOD_LABELS[m] for m in methods) + " |", "|---|" + "---|" * len(methods)]
+    extra = [("Median search time (s)", lambda s: _fmt(s["median_search_time"], "s")),
+             ("Success rate (all queries)", lambda s: _fmt(s["success_rate"], pct=True)),
+             ("Solved / timeouts / queries", lambda s: f"{s['solved']} / {s['timeouts']} / {s['queries']}")]
+    if "mean_service_overhead" in any_method:
+        extra.append(("Mean service overhead (s)", lambda s: _fmt(s.get("mean_service_overhead"), "s")))
+    for label, f in extra:
+        lines.append(f"| {label} | " + " | ".join(f(summary[m]) for m in methods) + " |")
+    if paper:
+        lines += ["", f"The paper's numbers are for 350+ experiments with a {PAPER_TIMEOUT / 60:g} min timeout; "
+                      f"path quality is the duration of the solution path."]
+    if plots:
+        lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
+    v, mc = meta["versions"], meta["machine"]
+    lines += ["", "## Provenance", "",
+              f"- command: `{meta['command']}`",
+              f"- cell file sha256 `{meta['params_sha256']}`, cell digest `{meta['cell_digest']}`",
+              f"- versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
+              f"- machine: {mc['cpu_model']}, {mc['cores']} cores, "
+              + (f"{mc['memory_bytes'] / 2 ** 30:.1f} GiB" if mc.get("memory_bytes") else "memory unknown")
+              + f", {mc['platform']}",
+              f"- wall time {meta['wall_time']:.1f} s, started {meta['started']}", ""]
+    return "\n".join(lines)
+
+
+def success_curve(rows: list[dict], method: str, timeout: float, points: int = 200) -> tuple[list[float], list[float]]:
+    """Fraction of the method's queries solved within t, for t in [0, timeout]."""
+    mine = [r for r in rows if r["method"] == method]
+    times = sorted(r["search_time"] for r in mine if r["success"])
+    ts = [timeout * i / (points - 1) for i in range(points)]
+    n = len(mine) or 1
+    import bisect
+    return ts, [bisect.bisect_right(times, t) / n for t in ts]
+
+
+def write_plots(doc: dict, out: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    meta, rows = doc["meta"], doc["rows"]
+    methods, timeout = meta["methods"], meta["timeout"]
+    labels = [METHOD_LABELS[m] for m in methods]
+    written = []
+
+    def save(fig, name: str) -> None:
+        path = out / name
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".png", dir=out)
+        os.close(fd)
+        try:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight")
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        finally:
+            plt.close(fig)
+        written.append(path)
+
+    def box(key: str, ylabel: str, title: str, name: str) -> None:
+        data = [[r[key] for r in rows if r["method"] == m and r["success"]] for m in methods]
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        if any(data):
+            ax.boxplot([d if d else [float("nan")] for d in data], showmeans=True)
+            ax.set_xticks(range(1, len(methods) + 1), [f"{lab}\n(n={len(d)})" for lab, d in zip(labels, data)])
+        else:
+            ax.text(0.5, 0.5, "no solved queries", ha="center", va="center", transform=ax.transAxes)
+            ax.set_xticks([])
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.grid(axis="y", alpha=0.3)
+        save(fig, name)
+
+    box("search_time", "search time (s)", f"Search time, solved queries ({meta['cell']})", "search_time.png")
+    box("path_duration", "path duration (s)", f"Path quality, solved queries ({meta['cell']})", "path_duration.png")
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for m, lab in zip(methods, labels):
+        ts, frac = success_curve(rows, m, timeout)
+        ax.step(ts, frac, where="post", label=lab)
+    ax.set_xlim(0, timeout)
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("time budget t (s)")
+    ax.set_ylabel("fraction of queries solved within t")
+    ax.set_title(f"Success rate over time budget ({meta['cell']}, {meta['queries']} queries)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    save(fig, "success_over_time.png")
+    return written
+
+
+__all__ = ["BenchConfig", "METHODS", "PAPER_FIG12", "ROW_FIELDS", "SUMMARY_FIELDS", "atomic_write", "machine_info",
+           "parse_methods", "plan_seed", "run_bench", "success_curve", "summarize", "summary_markdown",
+           "validate", "write_outputs", "write_plots"]

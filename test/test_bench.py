@@ -1,0 +1,265 @@
+"""gmam bench: a small real bench (shelves cell with small preprocessing counts, 2 queries, both
+methods, 1 job), the results schema, the Fig. 12 statistics recomputed independently, query
+determinism, and the summary function on hand-made rows."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import statistics as pystats
+from pathlib import Path
+
+import pytest
+import yaml
+
+from gmam_planner import bench
+from gmam_planner.bench import BenchConfig, run_bench, summarize
+from gmam_planner.cli import main as gmam_main
+
+CONFIG = Path(__file__).resolve().parent.parent / "config"
+SMALL = {"stable_poses_per_surface": 2, "grasps_per_pose": 2, "handoffs_per_edge": 1,
+         "roadmap_milestones": 40, "ik_restarts": 3, "jobs": 1}
+METHODS = ("gmam", "random_mmp")
+TIMEOUT = 10.0
+
+
+def small_shelves(tmp: Path) -> Path:
+    doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
+    pre = doc["/**"]["ros__parameters"]["preprocessing"]
+    pre.update(SMALL, cache_dir=str(tmp / "cache"))
+    path = tmp / "shelves_small.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("bench")
+    params = small_shelves(tmp)
+    out = tmp / "out"
+    config = BenchConfig(params=str(params), queries=2, seed=3, timeout=TIMEOUT, methods=METHODS, jobs=1,
+                         out=str(out), progress=False, argv=["gmam", "bench", "--params", str(params)])
+    doc = run_bench(config)
+    return params, out, doc
+
+
+# ---- independent recomputation of the Fig. 12 statistics ----------------------------------
+
+def recompute(rows: list[dict], methods) -> dict:
+    table = {}
+    for r in rows:
+        table.setdefault(r["query"], {})[r["method"]] = r
+    common = [q for q in sorted(table) if all(m in table[q] and table[q][m]["success"] is True for m in methods)]
+    expected = {}
+    for m in methods:
+        solved = [table[q][m] for q in common]
+
+        def mean(key):
+            return sum(r[key] for r in solved) / len(solved) if solved else None
+
+        everything = [table[q][m] for q in table if m in table[q]]
+        expected[m] = {
+            "median_search_time": pystats.median([r["search_time"] for r in solved]) if solved else None,
+            "mean_search_time": mean("search_time"),
+            "mean_expansions": mean("expansions"),
+            "mean_path_duration": mean("path_duration"),
+            "mean_transitions": mean("transitions"),
+            "timeout_rate": len([r for r in everything if r["timed_out"]]) / len(everything),
+            "success_rate": len([r for r in everything if r["success"]]) / len(everything),
+        }
+        if any("service_time" in r for r in everything):
+            expected[m]["mean_service_overhead"] = (
+                sum(r["service_time"] - r["search_time"] for r in solved) / len(solved) if solved else None)
+    return expected
+
+
+def assert_summary_matches(summary: dict, expected: dict) -> None:
+    assert set(summary) == set(expected)
+    for m, values in expected.items():
+        for key, v in values.items():
+            if v is None:
+                assert summary[m][key] is None, (m, key)
+            else:
+                assert summary[m][key] == pytest.approx(v, rel=1e-12, abs=1e-12), (m, key)
+
+
+# ---- the small real bench -------------------------------------------------------------------
+
+def test_results_schema(small):
+    params, out, doc = small
+    on_disk = json.loads((out / "results.json").read_text())
+    assert on_disk == json.loads(json.dumps(doc))
+    assert {"rows", "summary", "meta", "queries"} <= set(on_disk)
+    rows = on_disk["rows"]
+    assert [(r["query"], r["method"]) for r in rows] == [(q, m) for q in range(2) for m in METHODS]
+    for r in rows:
+        assert set(bench.ROW_FIELDS) <= set(r)
+        assert isinstance(r["success"], bool) and isinstance(r["timed_out"], bool)
+        assert r["status"] in bench.STATUS_NAMES.values()
+        assert r["success"] == (r["status"] == "SUCCESS")
+        assert r["timed_out"] == (r["status"] == "TIMEOUT")
+        assert isinstance(r["search_time"], float) and 0 <= r["search_time"] <= TIMEOUT + 5
+        if r["success"]:
+            assert isinstance(r["expansions"], int) and isinstance(r["transitions"], int)
+            assert r["path_duration"] >= 0
+        else:
+            assert r["expansions"] is None and r["path_duration"] is None and r["transitions"] is None
+        assert "service_time" not in r
+    assert set(on_disk["summary"]) == set(METHODS)
+    for m in METHODS:
+        assert set(bench.SUMMARY_FIELDS) <= set(on_disk["summary"][m])
+    meta = on_disk["meta"]
+    assert meta["params_sha256"] == __import__("hashlib").sha256(params.read_bytes()).hexdigest()
+    from gmam_planner.cell import load_cell
+    assert meta["cell_digest"] == load_cell(params).digest()
+    assert (meta["seed"], meta["queries"], meta["timeout"], meta["methods"]) == (3, 2, TIMEOUT, list(METHODS))
+    assert set(meta["versions"]) == {"gmam_planner", "pybullet", "ompl", "numpy", "python"}
+    assert all(meta["versions"].values())
+    assert {"platform", "cpu_model", "cores", "memory_bytes"} <= set(meta["machine"])
+    assert meta["command"].startswith("gmam bench") and meta["wall_time"] > 0
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
+
+
+def test_summary_recomputed_from_rows(small):
+    _, out, _ = small
+    doc = json.loads((out / "results.json").read_text())
+    assert_summary_matches(doc["summary"], recompute(doc["rows"], METHODS))
+
+
+def test_summary_md_and_plots(small):
+    _, out, doc = small
+    md = (out / "summary.md").read_text()
+    for label in ("Search Time(s)", "Expansions", "Path Quality(s)", "Transitions", "Timeouts(%)"):
+        assert f"| {label} |" in md
+    assert "G_MAM search (paper, Shelves)" in md and "| Search Time(s) | " in md and "7.41s" in md
+    for png in ("search_time.png", "path_duration.png", "success_over_time.png"):
+        assert (out / png).stat().st_size > 1000
+        assert f"]({png})" in md
+
+
+def test_same_seed_same_queries(small):
+    from gmam_planner.cell import load_cell
+    from gmam_planner.queries import random_queries
+    from gmam_planner.workcell import Workcell
+    params, _, doc = small
+    cell = load_cell(params, require_geometry=True)
+    wc = Workcell(cell)
+    try:
+        again = [[s.as_list(), g.as_list()] for s, g in random_queries(cell, wc, 2, 3)]
+        other = [[s.as_list(), g.as_list()] for s, g in random_queries(cell, wc, 2, 4)]
+    finally:
+        wc.close()
+    recorded = [[q["start"], q["goal"]] for q in doc["queries"]]
+    assert again == recorded
+    assert recorded != other
+
+
+# ---- bad arguments --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, flag", [
+    (["--queries", "0"], "--queries"), (["--timeout", "0"], "--timeout"), (["--timeout", "-1"], "--timeout"),
+    (["--methods", "gmam,astar"], "--methods"), (["--jobs", "0"], "--jobs"),
+])
+def test_bad_arguments_exit_2(args, flag, tmp_path, capsys):
+    rc = gmam_main(["bench", "--params", str(CONFIG / "shelves.yaml"), "--out", str(tmp_path / "o"), *args])
+    assert rc == 2
+    assert f"'{flag}'" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreadable_params_exit_2(tmp_path, capsys):
+    assert gmam_main(["bench", "--params", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "o")]) == 2
+    assert "'--params'" in capsys.readouterr().err
+
+
+# ---- the summary on hand-made rows ----------------------------------------------------------
+
+def row(q, m, status, t, exp=None, dur=None, tr=None, **extra):
+    ok = status == "SUCCESS"
+    return {"query": q, "method": m, "status": status, "success": ok, "timed_out": status == "TIMEOUT",
+            "search_time": t, "expansions": exp, "path_duration": dur, "transitions": tr, **extra}
+
+
+HAND = [
+    row(0, "gmam", "SUCCESS", 2.0, 10, 12.0, 4),
+    row(0, "random_mmp", "SUCCESS", 6.0, 30, 40.0, 9),
+    row(1, "gmam", "SUCCESS", 1.0, 5, 8.0, 3),     # solved by gmam only: not in the means
+    row(1, "random_mmp", "TIMEOUT", 60.0),
+    row(2, "gmam", "TIMEOUT", 60.0),
+    row(2, "random_mmp", "TIMEOUT", 60.0),
+    row(3, "gmam", "SUCCESS", 4.0, 20, 14.0, 6),
+    row(3, "random_mmp", "SUCCESS", 3.0, 12, 30.0, 7),
+    row(4, "gmam", "UNREACHABLE", 0.5),
+    row(4, "random_mmp", "SUCCESS", 9.0, 50, 70.0, 11),  # solved by random_mmp only
+]
+
+
+def test_summary_hand_made():
+    s = summarize(HAND, METHODS)
+    g, r = s["gmam"], s["random_mmp"]
+    # common solved queries: 0 and 3
+    assert g["mean_search_time"] == pytest.approx(3.0) and g["median_search_time"] == pytest.approx(3.0)
+    assert g["mean_expansions"] == pytest.approx(15.0)
+    assert g["mean_path_duration"] == pytest.approx(13.0) and g["mean_transitions"] == pytest.approx(5.0)
+    assert r["mean_search_time"] == pytest.approx(4.5) and r["mean_expansions"] == pytest.approx(21.0)
+    assert r["mean_path_duration"] == pytest.approx(35.0) and r["mean_transitions"] == pytest.approx(8.0)
+    # rates over all 5 queries
+    assert g["timeout_rate"] == pytest.approx(1 / 5) and r["timeout_rate"] == pytest.approx(2 / 5)
+    assert g["success_rate"] == pytest.approx(3 / 5) and r["success_rate"] == pytest.approx(3 / 5)
+    assert g["solved_by_all"] == r["solved_by_all"] == 2
+    assert "mean_service_overhead" not in g
+    assert_summary_matches(s, recompute(HAND, METHODS))
+
+
+def test_summary_one_method_and_none_solved():
+    only = [x for x in HAND if x["method"] == "gmam"]
+    s = summarize(only, ["gmam"])
+    assert s["gmam"]["mean_search_time"] == pytest.approx((2 + 1 + 4) / 3)
+    assert s["gmam"]["median_search_time"] == pytest.approx(2.0)
+    none = summarize([row(0, "gmam", "TIMEOUT", 5.0), row(0, "random_mmp", "UNREACHABLE", 1.0)], METHODS)
+    assert none["gmam"]["mean_search_time"] is None and none["gmam"]["median_search_time"] is None
+    assert none["gmam"]["timeout_rate"] == 1.0 and none["random_mmp"]["timeout_rate"] == 0.0
+    assert none["random_mmp"]["success_rate"] == 0.0
+
+
+def test_summary_service_overhead():
+    rows = [dict(x, service_time=x["search_time"] + 0.25 * (1 + x["query"])) for x in HAND]
+    s = summarize(rows, METHODS)
+    # queries 0 and 3: overheads 0.25 and 1.0
+    assert s["gmam"]["mean_service_overhead"] == pytest.approx(0.625)
+    assert_summary_matches(s, recompute(rows, METHODS))
+
+
+def test_success_curve():
+    ts, frac = bench.success_curve(HAND, "gmam", 60.0, points=61)
+    assert ts[0] == 0 and ts[-1] == 60.0
+    assert frac[0] == 0 and frac[1] == pytest.approx(1 / 5) and frac[2] == pytest.approx(2 / 5)
+    assert frac[-1] == pytest.approx(3 / 5)
+    assert all(a <= b for a, b in zip(frac, frac[1:]))
+
+
+def test_outputs_from_hand_made_doc(tmp_path, monkeypatch):
+    meta = {"cell": "table", "queries": 5, "seed": 0, "timeout": 60.0, "methods": list(METHODS), "jobs": 2,
+            "via_service": False, "command": "gmam bench", "params_sha256": "x", "cell_digest": "y",
+            "versions": {"python": "3"}, "machine": {"cpu_model": "cpu", "cores": 2, "memory_bytes": 2 ** 30,
+                                                     "platform": "linux"}, "wall_time": 1.0, "started": "now"}
+    doc = {"meta": meta, "rows": HAND, "summary": summarize(HAND, METHODS), "queries": []}
+    bench.write_outputs(doc, tmp_path)
+    md = (tmp_path / "summary.md").read_text()
+    assert "Random-MMP (paper, Table)" in md and "321.45s" in md and "9.82%" in md
+    assert "| Timeouts(%) | 20.00% | 9.82% | 40.00% | 1.72% |" in md
+    assert "| Search Time(s) | 3.00s | 321.45s | 4.50s | 379.44s |" in md
+    # an interrupted write leaves the previous file whole and no temp file behind
+    before = (tmp_path / "results.json").read_text()
+
+    def boom(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bench.os, "replace", boom)
+    with pytest.raises(KeyboardInterrupt):
+        bench.atomic_write(tmp_path / "results.json", "{half")
+    assert (tmp_path / "results.json").read_text() == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert json.loads(before)["summary"]["gmam"]["timeout_rate"] == pytest.approx(0.2)
+    assert math.isclose(json.loads(before)["summary"]["random_mmp"]["success_rate"], 0.6)
+    assert os.path.exists(tmp_path / "success_over_time.png")
