@@ -1,0 +1,685 @@
+"""The simulated Baxter workcell: FK, IK, collision checking and rendering with pybullet.
+
+One :class:`Workcell` owns one pybullet physics client in DIRECT mode (no display), so several
+workcells can live in one process.  Everything is ROS-free.
+
+Frames and conventions
+----------------------
+* Robot base: ``robot.<name>.base`` = [x, y, z, yaw] is the pose of the URDF ``base`` link
+  (the top of the pedestal, about 0.93 m above the pedestal's foot).
+* Grasp frame ("the gripper pose" everywhere in gmam_planner): the URDF ``<side>_gripper`` link
+  translated by :data:`GRASP_OFFSET_Z` (-0.015 m) along its z axis, i.e. the centre between the
+  two fingertip paddles.  z = approach direction (out of the palm), y = finger closing
+  direction, x = z cross y.  With the fingers fully open the paddles' inner faces are 0.0577 m
+  apart.
+* The fingers are kept fully open; they are part of the arm for collision checking.
+* Quaternions are xyzw, positions in metres, joint values in radians.
+
+Collision checking
+------------------
+Collision filter groups: bit 0 = static (obstacles and every robot's torso, pedestal, head),
+bit 1+i = arm i, bit 1+n = the object.  Static parts never test against each other, so a
+query only computes the pairs that involve something that moves.  The SRDF's
+``disable_collisions`` pairs are switched off with ``setCollisionFilterPair``.  A contact
+counts when its signed distance is below ``-CONTACT_TOLERANCE`` (0.1 mm), so touching at
+exactly zero distance (and the 2 mm gap under a stable pose) is free.
+
+Motion checks interpolate in joint space with at most ``resolution`` rad (default 0.05) per
+joint between samples; at full reach 0.05 rad moves the hand about 5 cm, so obstacles thinner
+than that (shelf boards are 2 cm) can in principle be tunnelled through by a single sample step
+of the hand; use 0.02 where thin boards matter.
+"""
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import site
+import sys
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pybullet
+from pybullet_utils import bullet_client
+
+from .cell import Box, Cell
+from .geometry import Pose, yaw_quat
+
+ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
+GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
+CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
+HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
+BAXTER_URDF = "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
+BAXTER_SRDF = "example-robot-data/robots/baxter_description/srdf/baxter_manipulation.srdf"
+FINGER_OPEN = 0.020833
+# bounding boxes (centre, size in the link frame) of collision meshes that may need a proxy
+_MESH_PROXY_BOXES = {"pedestal": ((-0.0425, 0.0, -0.493), (0.923, 0.836, 0.866))}
+
+# Candidate rest configurations (s0, s1, e0, e1, w0, w1, w2) for the left arm; the right arm
+# mirrors s0, e0, w0, w2.  The first one that is collision-free in the cell is home.
+_HOME_CANDIDATES_LEFT = (
+    (-0.5, -1.0, -1.2, 2.2, 0.7, 1.2, -0.5),   # elbow up, hand near the chest, high
+    (0.08, -1.0, -1.19, 1.94, 0.67, 1.03, -0.50),  # Rethink's "untucked" pose
+    (-1.0, -2.07, 3.0, 2.55, 0.0, 0.01, 0.0),  # Rethink's "tucked" pose
+    (0.8, -1.2, 0.0, 2.0, 0.0, 0.8, 0.0),      # swung out to the side
+)
+
+
+class WorkcellError(RuntimeError):
+    pass
+
+
+def find_share_dir() -> Path:
+    """The ``cmeel.prefix/share`` directory that holds example-robot-data's Baxter."""
+    candidates: list[Path] = []
+    spec = importlib.util.find_spec("example_robot_data")
+    if spec is not None and spec.origin:
+        # .../site-packages/cmeel.prefix/lib/python3.x/site-packages/example_robot_data/__init__.py
+        # or a plain package next to cmeel.prefix
+        for parent in Path(spec.origin).resolve().parents:
+            candidates.append(parent / "cmeel.prefix" / "share")
+            if parent.name == "cmeel.prefix":
+                candidates.append(parent / "share")
+    dirs = list(sys.path)
+    try:
+        dirs += site.getsitepackages() + [site.getusersitepackages()]
+    except AttributeError:  # virtualenv's old site module
+        pass
+    for d in dirs:
+        if d:
+            candidates.append(Path(d) / "cmeel.prefix" / "share")
+    for c in candidates:
+        if (c / BAXTER_URDF).is_file():
+            return c
+    raise WorkcellError(
+        "Baxter model not found: expected <site-packages>/cmeel.prefix/share/" + BAXTER_URDF
+        + " (pip install example-robot-data==6.0.0)")
+
+
+def _merged_links(urdf: Path) -> tuple[dict[str, str], dict[str, Pose], set[str]]:
+    """With ``URDF_MERGE_FIXED_LINKS`` every link hanging off a fixed joint is merged into its
+    nearest ancestor behind a moving joint (or the root).  Returns link -> merged link, the
+    pose of each link in its merged link's frame, and the links with collision geometry."""
+    root = ET.parse(urdf).getroot()
+    parent: dict[str, tuple[str, str, Pose]] = {}
+    for j in root.findall("joint"):
+        origin = j.find("origin")
+        xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+        rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+        parent[j.find("child").get("link")] = (j.find("parent").get("link"), j.get("type"),
+                                               Pose.of(xyz, pybullet.getQuaternionFromEuler(rpy)))
+    with_collision = {lk.get("name") for lk in root.findall("link") if lk.find("collision") is not None}
+    merged: dict[str, str] = {}
+    offset: dict[str, Pose] = {}
+    for link in [lk.get("name") for lk in root.findall("link")]:
+        cur, pose = link, Pose.identity()
+        while cur in parent and parent[cur][1] == "fixed":
+            par, _, origin = parent[cur]
+            pose = origin * pose
+            cur = par
+        merged[link], offset[link] = cur, pose
+    return merged, offset, with_collision
+
+
+def _srdf_disabled_pairs(path: Path) -> dict[frozenset, str]:
+    """The SRDF's disable_collisions pairs -> reason (Adjacent, Default, Never ...)."""
+    root = ET.parse(path).getroot()
+    strip = lambda s: s.split("/", 1)[1] if "/" in s else s  # noqa: E731
+    return {frozenset((strip(e.get("link1")), strip(e.get("link2")))): e.get("reason", "")
+            for e in root.iter("disable_collisions")}
+
+
+@dataclass
+class _ArmInfo:
+    name: str
+    robot: str
+    side: str
+    body: int
+    joints: list[int]  # pybullet joint indices of s0..w2
+    links: set[int]  # every link moved by this arm (incl. fingers)
+    hand_links: set[int]  # links allowed to touch a held object
+    gripper_link: int
+    lo: np.ndarray
+    hi: np.ndarray
+    vel: np.ndarray
+    bit: int
+    q: np.ndarray = field(default_factory=lambda: np.zeros(7))
+
+
+class Workcell:
+    """Baxter robots, box obstacles and one box object in a pybullet DIRECT client."""
+
+    def __init__(self, cell: Cell):
+        if not cell.has_geometry:
+            raise WorkcellError(f"cell '{cell.name}' has no robots: a workcell needs geometry")
+        self.cell = cell
+        self.arms: tuple[str, ...] = tuple(cell.arms)
+        self.checks = 0
+        self._pb = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        pb = self._pb
+        self._share = find_share_dir()
+        pb.setAdditionalSearchPath(str(self._share))
+        n = len(self.arms)
+        self._static_bit = 1
+        self._object_bit = 1 << (1 + n)
+        all_arms = sum(1 << (1 + i) for i in range(n))
+        self._all_arms_bits = all_arms
+        # (body, link) -> owner: -1 static, i arm index, -2 object
+        self._owner: dict[tuple[int, int], int] = {}
+        self._robot_bodies: dict[str, int] = {}
+        srdf = _srdf_disabled_pairs(self._share / BAXTER_SRDF)  # pair -> reason
+        merged, self._link_offset, with_col = _merged_links(self._share / BAXTER_URDF)
+        self._merged = merged
+        members: dict[str, list[str]] = {}
+        for link, m in merged.items():
+            if link in with_col:
+                members.setdefault(m, []).append(link)
+        # A merged pair is switched off when the SRDF disables the pair of its principal
+        # members (the link itself; for the root "base", the torso) or every member pair.
+        # Members of the root whose checks are lost that way (head spheres, pedestal) get
+        # static proxy bodies.  test_workcell compares the result with the unmerged model.
+        principal = {m: (m if m in with_col else ("torso" if "torso" in ms else ms[0]))
+                     for m, ms in members.items()}
+        skip = set(srdf)
+        merged_disabled = []
+        names = sorted(members)
+        for i, ma in enumerate(names):
+            for mb in names[i + 1:]:
+                if frozenset((principal[ma], principal[mb])) in skip or \
+                        all(frozenset((a, b)) in skip for a in members[ma] for b in members[mb]):
+                    merged_disabled.append((ma, mb))
+        lost: dict[str, set[str]] = {}  # root member -> merged links it must be checked against
+        for ma, mb in merged_disabled:
+            if "base" not in (ma, mb):
+                continue
+            other = mb if ma == "base" else ma
+            for a in members["base"]:
+                if a != principal["base"] and any(frozenset((a, b)) not in skip for b in members[other]):
+                    lost.setdefault(a, set()).add(other)
+        self._lost_checks = lost
+        for robot in cell.robots:
+            x, y, z, yaw = robot.base
+            body = pb.loadURDF(str(self._share / BAXTER_URDF), [x, y, z], yaw_quat(yaw).tolist(),
+                               useFixedBase=True,
+                               flags=pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_MERGE_FIXED_LINKS)
+            self._robot_bodies[robot.name] = body
+            link_index = {pb.getJointInfo(body, j)[12].decode(): j for j in range(pb.getNumJoints(body))}
+            link_index[pb.getBodyInfo(body)[0].decode()] = -1
+            for a, b in merged_disabled:
+                if a in link_index and b in link_index:
+                    pb.setCollisionFilterPair(body, body, link_index[a], link_index[b], 0)
+            for link in [-1, *range(pb.getNumJoints(body))]:
+                self._owner[(body, link)] = -1
+            # The root's compound shape cannot be filtered per member: the members other than
+            # the torso get their own static proxy bodies with the SRDF's pairs applied.
+            base_pose = Pose.of([x, y, z], yaw_quat(yaw))
+            for member, others in lost.items():
+                for proxy in self._make_proxies(member, base_pose):
+                    self._owner[(proxy, -1)] = -1
+                    for ml in link_index:
+                        if ml not in others and ml != "base":
+                            pb.setCollisionFilterPair(proxy, body, -1, link_index[ml], 0)
+                    pb.setCollisionFilterPair(proxy, body, -1, -1, 0)
+            # open fingers, head straight
+            for j in range(pb.getNumJoints(body)):
+                nm = pb.getJointInfo(body, j)[1].decode()
+                if nm.endswith("_l_finger_joint"):
+                    pb.resetJointState(body, j, FINGER_OPEN)
+                elif nm.endswith("_r_finger_joint"):
+                    pb.resetJointState(body, j, -FINGER_OPEN)
+        self._arm: dict[str, _ArmInfo] = {}
+        for i, arm in enumerate(self.arms):
+            bnd = cell.arm_bindings[arm]
+            body = self._robot_bodies[bnd.robot]
+            jidx = {pb.getJointInfo(body, j)[1].decode(): j for j in range(pb.getNumJoints(body))}
+            lidx = {pb.getJointInfo(body, j)[12].decode(): j for j in range(pb.getNumJoints(body))}
+            joints = [jidx[f"{bnd.side}_{j}"] for j in ARM_JOINTS]
+            info = [pb.getJointInfo(body, j) for j in joints]
+            links = self._subtree(body, joints[0])
+            hand = self._subtree(body, lidx[merged[f"{bnd.side}_hand_link"]])
+            self._arm[arm] = _ArmInfo(
+                arm, bnd.robot, bnd.side, body, joints, links, hand, lidx[merged[f"{bnd.side}_gripper"]],
+                np.array([f[8] for f in info]), np.array([f[9] for f in info]),
+                np.array([f[11] for f in info]), 1 << (1 + i))
+            for link in links:
+                self._owner[(body, link)] = i
+        # obstacles
+        self._obstacle_bodies: dict[str, int] = {}
+        for box in cell.obstacles:
+            body = self._make_box(box.size, box.color, mass=0.0)
+            pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
+            self._obstacle_bodies[box.name] = body
+            self._owner[(body, -1)] = -1
+        # object
+        assert cell.obj is not None
+        self._object = self._make_box(cell.obj.size, (0.95, 0.55, 0.1, 1.0), mass=0.0)
+        self._owner[(self._object, -1)] = -2
+        # every collision object, grouped by owner, for the collision filter modes
+        self._colliders: dict[int, list[tuple[int, int]]] = {}
+        for key, owner in self._owner.items():
+            if key[0] in self._robot_bodies.values() and not pb.getCollisionShapeData(key[0], key[1]):
+                continue  # links without collision geometry
+            self._colliders.setdefault(owner, []).append(key)
+        self._mode: int | None = None
+        self._set_mode(-1)
+        self._object_pose: Pose | None = None
+        self.set_object_pose(None)
+        self._arm_index = {a: i for i, a in enumerate(self.arms)}
+        # grasp frame in the frame of the (merged) link that carries <side>_gripper
+        self._grasp_in_link = {arm: self._link_offset[f"{self._arm[arm].side}_gripper"]
+                               * Pose.of((0.0, 0.0, GRASP_OFFSET_Z)) for arm in self.arms}
+        self._link_in_grasp = {arm: p.inverse() for arm, p in self._grasp_in_link.items()}
+        self._home = self._find_home()
+        for arm in self.arms:
+            self.set_config(arm, self._home[arm])
+
+    # ---- construction helpers ----------------------------------------------------------
+
+    def _subtree(self, body: int, root: int) -> set[int]:
+        pb = self._pb
+        parent = {j: pb.getJointInfo(body, j)[16] for j in range(pb.getNumJoints(body))}
+        out = {root}
+        changed = True
+        while changed:
+            changed = False
+            for j, par in parent.items():
+                if par in out and j not in out:
+                    out.add(j)
+                    changed = True
+        return out
+
+    def _make_proxies(self, link: str, base_pose: Pose) -> list[int]:
+        """Static bodies for the collision elements of URDF link ``link`` (merged into the root)."""
+        pb = self._pb
+        root = ET.parse(self._share / BAXTER_URDF).getroot() if not hasattr(self, "_urdf_root") else self._urdf_root
+        self._urdf_root = root
+        out = []
+        for lk in root.findall("link"):
+            if lk.get("name") != link:
+                continue
+            for col in lk.findall("collision"):
+                origin = col.find("origin")
+                xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+                rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+                geom = col.find("geometry")
+                shape = None
+                if geom.find("sphere") is not None:
+                    r = float(geom.find("sphere").get("radius"))
+                    if r > 0.001:
+                        shape = pb.createCollisionShape(pybullet.GEOM_SPHERE, radius=r)
+                elif geom.find("box") is not None:
+                    half = [float(v) / 2 for v in geom.find("box").get("size").split()]
+                    shape = pb.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+                elif geom.find("cylinder") is not None:
+                    c = geom.find("cylinder")
+                    shape = pb.createCollisionShape(pybullet.GEOM_CYLINDER, radius=float(c.get("radius")),
+                                                    height=float(c.get("length")))
+                elif geom.find("mesh") is not None and link in _MESH_PROXY_BOXES:
+                    # pybullet cannot build DAE shapes outside loadURDF: use the mesh's
+                    # bounding box (measured in the link frame)
+                    centre, size = _MESH_PROXY_BOXES[link]
+                    shape = pb.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[v / 2 for v in size],
+                                                    collisionFramePosition=list(centre))
+                elif geom.find("mesh") is not None:
+                    raise WorkcellError(f"cannot build a collision proxy for mesh link {link!r}: {sorted(self._lost_checks[link])}")
+                if shape is None:
+                    continue
+                pose = base_pose * self._link_offset[link] * Pose.of(xyz, pybullet.getQuaternionFromEuler(rpy))
+                out.append(pb.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=-1,
+                                              basePosition=pose.position.tolist(),
+                                              baseOrientation=pose.orientation.tolist()))
+        return out
+
+    def _make_box(self, size, color, mass: float) -> int:
+        pb = self._pb
+        half = [s / 2 for s in size]
+        col = pb.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = pb.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(color))
+        return pb.createMultiBody(baseMass=mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
+                                  basePosition=list(HIDDEN_POSITION))
+
+    def _find_home(self) -> dict[str, np.ndarray]:
+        """The first candidate rest configuration (mirrored for right arms) that is valid for
+        every arm alone and for all arms together (object absent)."""
+        for cand in _HOME_CANDIDATES_LEFT:
+            home = {}
+            for arm in self.arms:
+                info = self._arm[arm]
+                q = np.array(cand, dtype=float)
+                if info.side == "right":
+                    q[[0, 2, 4, 6]] *= -1
+                home[arm] = np.clip(q, info.lo, info.hi)
+            if all(self.arm_valid(arm, q) for arm, q in home.items()) and self.state_valid(home, None):
+                return home
+        raise WorkcellError(f"no collision-free home configuration in cell '{self.cell.name}'")
+
+    def close(self) -> None:
+        try:
+            self._pb.disconnect()
+        except Exception:  # already closed
+            pass
+
+    def __del__(self):  # pragma: no cover - interpreter shutdown order
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # ---- kinematic description ---------------------------------------------------------
+
+    @property
+    def client(self) -> bullet_client.BulletClient:
+        return self._pb
+
+    def dof(self, arm: str) -> int:
+        return len(self._arm[arm].joints)
+
+    def joint_names(self, arm: str) -> list[str]:
+        a = self._arm[arm]
+        return [f"{a.robot}/{a.side}_{j}" for j in ARM_JOINTS]
+
+    def limits(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        a = self._arm[arm]
+        return a.lo.copy(), a.hi.copy()
+
+    def velocity_limits(self, arm: str) -> np.ndarray:
+        return self._arm[arm].vel.copy()
+
+    def home(self, arm: str) -> np.ndarray:
+        return self._home[arm].copy()
+
+    def config(self, arm: str) -> np.ndarray:
+        """The arm's last set configuration."""
+        return self._arm[arm].q.copy()
+
+    def sample_config(self, arm: str, rng: np.random.Generator) -> np.ndarray:
+        a = self._arm[arm]
+        return rng.uniform(a.lo, a.hi)
+
+    # ---- state ---------------------------------------------------------------------------
+
+    def set_config(self, arm: str, q) -> None:
+        a = self._arm[arm]
+        q = np.asarray(q, dtype=float)
+        self._pb.resetJointStatesMultiDof(a.body, a.joints, [[float(v)] for v in q])
+        a.q = q.copy()
+
+    def set_configs(self, configs: dict[str, np.ndarray]) -> None:
+        for arm, q in configs.items():
+            self.set_config(arm, q)
+
+    def set_object_pose(self, pose: Pose | None) -> None:
+        if pose is None:
+            self._pb.resetBasePositionAndOrientation(self._object, list(HIDDEN_POSITION), [0, 0, 0, 1])
+        else:
+            self._pb.resetBasePositionAndOrientation(self._object, pose.position.tolist(),
+                                                     pose.orientation.tolist())
+        self._object_pose = pose
+
+    @property
+    def object_pose(self) -> Pose | None:
+        return self._object_pose
+
+    # ---- kinematics ----------------------------------------------------------------------
+
+    def _gripper_link_pose(self, arm: str) -> Pose:
+        a = self._arm[arm]
+        s = self._pb.getLinkState(a.body, a.gripper_link, computeForwardKinematics=True)
+        return Pose.of(s[4], s[5])
+
+    def fk(self, arm: str, q=None) -> Pose:
+        """Grasp-frame pose of ``arm`` at ``q`` (the arm stays at ``q``), or at its current config."""
+        if q is not None:
+            self.set_config(arm, q)
+        return self._gripper_link_pose(arm) * self._grasp_in_link[arm]
+
+    def ik(self, arm: str, target: Pose, rng: np.random.Generator, seed_q=None, restarts: int = 8,
+           tol_pos: float = 0.005, tol_ang: float = 0.05, max_iterations: int = 200,
+           check_collision: bool = True) -> np.ndarray | None:
+        """A collision-free (``arm_valid``) configuration whose grasp frame is at ``target``.
+
+        Tries ``seed_q`` (or the home configuration) first, then ``restarts`` random seeds.
+        Returns None when no attempt is within ``tol_pos`` (m) and ``tol_ang`` (rad).  The
+        arm is left at its previous configuration.
+        """
+        a = self._arm[arm]
+        pb = self._pb
+        saved = a.q.copy()
+        link_target = target * self._link_in_grasp[arm]
+        pos, orn = link_target.position.tolist(), link_target.orientation.tolist()
+        # null-space arrays cover every movable joint of the body
+        movable = [j for j in range(pb.getNumJoints(a.body))
+                   if pb.getJointInfo(a.body, j)[2] != pybullet.JOINT_FIXED]
+        col = [movable.index(j) for j in a.joints]
+        seeds = [np.asarray(seed_q, float) if seed_q is not None else self._home[arm]]
+        seeds += [rng.uniform(a.lo, a.hi) for _ in range(restarts)]
+        result = None
+        for seed in seeds:
+            self.set_config(arm, seed)
+            sol = pb.calculateInverseKinematics(a.body, a.gripper_link, pos, orn,
+                                                maxNumIterations=max_iterations,
+                                                residualThreshold=1e-5)
+            q = np.clip(np.array([sol[c] for c in col]), a.lo, a.hi)
+            got = self.fk(arm, q)
+            if got.distance(target) > tol_pos or got.angle(target) > tol_ang:
+                continue
+            if check_collision and not self.arm_valid(arm, q):
+                continue
+            result = q
+            break
+        self.set_config(arm, saved)
+        return result
+
+    def object_pose_from_grasp(self, arm: str, q, grasp: Pose) -> Pose:
+        """Object pose when ``arm`` at ``q`` holds it with ``grasp`` (grasp frame in object frame)."""
+        return self.fk(arm, q) * grasp.inverse()
+
+    # ---- collision checking --------------------------------------------------------------
+
+    def _set_mode(self, mode: int) -> None:
+        """Collision filter mode: -1 = everything that moves (state_valid); i >= 0 = only
+        arm i against the static parts and itself (arm_valid), every other pair is skipped."""
+        if mode == self._mode:
+            return
+        pb = self._pb
+        n = len(self.arms)
+        all_arms = self._all_arms_bits
+        for owner, keys in self._colliders.items():
+            if mode == -1:
+                if owner == -1:
+                    group, mask = self._static_bit, all_arms | self._object_bit
+                elif owner == -2:
+                    group, mask = self._object_bit, self._static_bit | all_arms
+                else:
+                    group, mask = 1 << (1 + owner), self._static_bit | all_arms | self._object_bit
+            else:
+                me = 1 << (1 + mode)
+                if owner == -1:
+                    group, mask = self._static_bit, me
+                elif owner == mode:
+                    group, mask = me, self._static_bit | me
+                else:
+                    group, mask = 1 << (1 + owner) if owner >= 0 else 1 << (1 + n), 0
+            for body, link in keys:
+                pb.setCollisionFilterGroupMask(body, link, group, mask)
+        self._mode = mode
+
+    def _contacts(self):
+        self._pb.performCollisionDetection()
+        self.checks += 1
+        return self._pb.getContactPoints()
+
+    def arm_valid(self, arm: str, q=None) -> bool:
+        """``arm`` at ``q`` free of the static environment and of itself (other arms and the
+        object are ignored)."""
+        if q is not None:
+            self.set_config(arm, q)
+        me = self._arm_index[arm]
+        self._set_mode(me)
+        owner = self._owner
+        for c in self._contacts():
+            if c[8] >= -CONTACT_TOLERANCE:
+                continue
+            oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
+            if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
+                return False
+        return True
+
+    def state_valid(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
+                    holding: dict[str, Pose] | None = None) -> bool:
+        """Every arm (those in ``configs`` set first, the others as last set) against the
+        environment, each other and the object.
+
+        ``object_pose`` None hides the object.  ``holding`` maps arm -> grasp; those arms' hand
+        links (``<side>_hand_link`` and everything below it) may touch the object.
+        """
+        if configs:
+            self.set_configs(configs)
+        self.set_object_pose(object_pose)
+        allowed: set[tuple[int, int]] = set()
+        if holding and object_pose is not None:
+            for arm in holding:
+                a = self._arm[arm]
+                allowed.update((a.body, link) for link in a.hand_links)
+        self._set_mode(-1)
+        owner = self._owner
+        obj = self._object
+        for c in self._contacts():
+            if c[8] >= -CONTACT_TOLERANCE:
+                continue
+            oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
+            if oa == -1 and ob == -1:
+                continue
+            if c[1] == obj and (c[2], c[4]) in allowed:
+                continue
+            if c[2] == obj and (c[1], c[3]) in allowed:
+                continue
+            return False
+        return True
+
+    def colliding_pairs(self) -> list[tuple[str, str, float]]:
+        """Debug: the colliding (name, name, distance) pairs of the current state."""
+        out = []
+        for c in self._contacts():
+            if c[8] < -CONTACT_TOLERANCE:
+                out.append((self._name(c[1], c[3]), self._name(c[2], c[4]), float(c[8])))
+        return out
+
+    def _name(self, body: int, link: int) -> str:
+        if body == self._object:
+            return "object"
+        for n, b in self._obstacle_bodies.items():
+            if b == body:
+                return f"obstacle/{n}"
+        for n, b in self._robot_bodies.items():
+            if b == body:
+                nm = self._pb.getBodyInfo(b)[0].decode() if link == -1 else \
+                    self._pb.getJointInfo(b, link)[12].decode()
+                return f"{n}/{nm}"
+        return f"body{body}/{link}"
+
+    @staticmethod
+    def _steps(delta: float, resolution: float) -> int:
+        return max(1, int(math.ceil(delta / resolution)))
+
+    def motion_valid(self, arm: str, q_a, q_b, resolution: float = 0.05) -> bool:
+        """``arm_valid`` at the samples of the straight joint-space segment from ``q_a`` to
+        ``q_b``, at most ``resolution`` rad apart per joint; ``q_a`` itself is not checked,
+        ``q_b`` is."""
+        q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
+        n = self._steps(float(np.max(np.abs(q_b - q_a))), resolution)
+        # check in a bisection-like order so collisions are found early
+        for i in _van_der_corput_order(n):
+            if not self.arm_valid(arm, q_a + (q_b - q_a) * (i / n)):
+                return False
+        return True
+
+    def segment_valid(self, configs_a: dict[str, np.ndarray], configs_b: dict[str, np.ndarray],
+                      object_pose: Pose | None = None, holding: dict[str, Pose] | None = None,
+                      resolution: float = 0.05) -> bool:
+        """``state_valid`` along the joint-space segment that moves every arm of ``configs_a``
+        to its value in ``configs_b`` together (same keys).  With ``holding``, the object
+        follows the first holding arm's grasp (``object_pose`` is then ignored); otherwise it
+        stays at ``object_pose``.  ``configs_a`` itself is not checked."""
+        arms = list(configs_a)
+        qa = {a: np.asarray(configs_a[a], float) for a in arms}
+        qb = {a: np.asarray(configs_b[a], float) for a in arms}
+        delta = max((float(np.max(np.abs(qb[a] - qa[a]))) for a in arms), default=0.0)
+        n = self._steps(delta, resolution)
+        carrier = next(iter(holding)) if holding else None
+        for i in _van_der_corput_order(n):
+            t = i / n
+            cfg = {a: qa[a] + (qb[a] - qa[a]) * t for a in arms}
+            self.set_configs(cfg)
+            pose = object_pose
+            if carrier is not None:
+                pose = self.object_pose_from_grasp(carrier, self._arm[carrier].q, holding[carrier])
+            if not self.state_valid(None, pose, holding):
+                return False
+        return True
+
+    # ---- rendering -----------------------------------------------------------------------
+
+    def default_camera(self) -> dict:
+        pts = [np.array(r.base[:3]) for r in self.cell.robots]
+        for b in self.cell.obstacles:
+            if max(b.size[:2]) < 5.0:  # leave out floors
+                pts.append(np.array(b.position))
+        pts = np.array(pts)
+        centre = (pts.min(0) + pts.max(0)) / 2
+        extent = float(np.max(pts.max(0) - pts.min(0)))
+        return dict(target=centre.tolist(), distance=max(2.5, 1.1 * extent + 1.2), yaw=60.0, pitch=-35.0)
+
+    def render_frame(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
+                     width: int = 960, height: int = 720, camera: dict | None = None) -> np.ndarray:
+        """RGB image (height, width, 3) uint8 with TinyRenderer.  ``camera``: dict with
+        ``target`` [x,y,z], ``distance``, ``yaw``, ``pitch`` (degrees), optional ``fov``."""
+        pb = self._pb
+        if configs:
+            self.set_configs(configs)
+        if object_pose is not None:
+            self.set_object_pose(object_pose)
+        cam = self.default_camera()
+        cam.update(camera or {})
+        view = pb.computeViewMatrixFromYawPitchRoll(cam["target"], cam["distance"], cam["yaw"], cam["pitch"], 0.0, 2)
+        proj = pb.computeProjectionMatrixFOV(cam.get("fov", 50.0), width / height, 0.05, 30.0)
+        img = pb.getCameraImage(width, height, view, proj, renderer=pybullet.ER_TINY_RENDERER,
+                                lightDirection=[1.0, 0.5, 2.0], shadow=0)
+        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))
+        return np.ascontiguousarray(rgba[:, :, :3])
+
+    render_frames = render_frame  # alias
+
+    def render(self, path: str | os.PathLike, configs: dict[str, np.ndarray] | None = None,
+               object_pose: Pose | None = None, width: int = 960, height: int = 720,
+               camera: dict | None = None) -> Path:
+        from PIL import Image
+        rgb = self.render_frame(configs, object_pose, width, height, camera)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(rgb).save(path)
+        return path
+
+    # ---- misc ----------------------------------------------------------------------------
+
+    def surface_box(self, name: str) -> Box:
+        return self.cell.obstacle(name)
+
+
+def _van_der_corput_order(n: int) -> list[int]:
+    """1..n in an order that visits the segment coarsely first (n last is fine too)."""
+    order: list[int] = [n]
+    seen = {n}
+    step = n
+    while step > 1:
+        step = max(1, step // 2)
+        for i in range(step, n, step):
+            if i not in seen:
+                seen.add(i)
+                order.append(i)
+    return order
+
+
+__all__ = ["ARM_JOINTS", "GRASP_OFFSET_Z", "Workcell", "WorkcellError", "find_share_dir"]
