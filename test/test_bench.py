@@ -154,6 +154,30 @@ def test_same_seed_same_queries(small):
     assert recorded != other
 
 
+def test_via_service(small, ros_env, tmp_path):
+    """The same queries through the launched nodes and /gmam/plan_manipulation (child process)."""
+    import subprocess
+    import sys
+    params, _, doc = small
+    out = tmp_path / "svc"
+    proc = subprocess.run([sys.executable, "-m", "gmam_planner.cli", "bench", "--params", str(params),
+                           "--queries", "2", "--seed", "3", "--timeout", str(TIMEOUT), "--via-service",
+                           "--no-progress", "--out", str(out)], env=ros_env, capture_output=True, text=True,
+                          timeout=240)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    svc = json.loads((out / "results.json").read_text())
+    assert svc["meta"]["via_service"] is True
+    assert svc["queries"] == json.loads(json.dumps(doc["queries"]))
+    assert [(r["query"], r["method"]) for r in svc["rows"]] == [(q, m) for q in range(2) for m in METHODS]
+    for r in svc["rows"]:
+        assert r["service_time"] >= (r["search_time"] if r["success"] else 0) >= 0
+        assert r["status"] not in ("NOT_READY", "INTERNAL_ERROR"), r
+    for m in METHODS:
+        assert "mean_service_overhead" in svc["summary"][m]
+    assert_summary_matches(svc["summary"], recompute(svc["rows"], METHODS))
+    assert "Mean service overhead" in (out / "summary.md").read_text()
+
+
 # ---- bad arguments --------------------------------------------------------------------------
 
 @pytest.mark.parametrize("args, flag", [
