@@ -67,10 +67,13 @@ RESOLUTION = 0.05  # rad, online collision checking step (per joint)
 ANGLE_TOLERANCE = 0.1  # rad, orientation tolerance of the goal test
 RETREAT_DISTANCE = 0.08  # m, grasps are approached / left along the approach axis over this
 LIFT_HEIGHT = 0.05  # m, objects are lifted off / lowered onto surfaces vertically over this
+EXTRACT_DISTANCE = 0.2  # m, ... then pulled back horizontally along a side grasp's approach axis
 CARTESIAN_STEP = 0.01  # m, IK spacing along those straight motions
 MAX_CARTESIAN_JUMP = 0.3  # rad, largest joint change between two of those IK solutions
 
-PoseKey = tuple  # ("stable", i) | ("handoff", i) | ("start",) | ("goal",)
+# ("stable", i) | ("start",) | ("goal",) | ("handoff", i, carrier arm, grasp): handoff i with the
+# carrier's grasp frame where handoff i puts it and the object held there with ``grasp``
+PoseKey = tuple
 START_POSE: PoseKey = ("start",)
 GOAL_POSE: PoseKey = ("goal",)
 
@@ -176,10 +179,11 @@ class Expander:
     def __init__(self, cell: Cell, workcell, automaton: Automaton, artifacts: Artifacts, query: Query,
                  rng: np.random.Generator, deadline: Deadline, per_edge: int = 2,
                  resolution: float = RESOLUTION, ik_restarts: int = 4,
-                 graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 10):
+                 graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100):
         self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
+        self.max_replans = max_replans
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in self.arms}
         self.graphs = graphs if graphs is not None else {a: RoadmapGraph(artifacts.roadmaps[a]) for a in self.arms}
@@ -196,6 +200,7 @@ class Expander:
         self._serial = itertools.count()
         self._ik_cache: dict[tuple, np.ndarray | None] = {}
         self._cart_cache: dict[tuple, list[np.ndarray] | None] = {}
+        self._handoff_pose_cache: dict[tuple, Pose] = {}
         self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
         self.goal_keys: set[PoseKey] = {GOAL_POSE}
         for sp in artifacts.stable_poses:
@@ -204,6 +209,8 @@ class Expander:
         self.find_path_calls = 0
         self.find_path_failures = 0
         self.fail_reasons: Counter = Counter()
+        self.attempts_by_edge: Counter = Counter()
+        self.fail_by_edge: Counter = Counter()
 
     # ---- poses, grasps and IK ------------------------------------------------------------
 
@@ -219,13 +226,34 @@ class Expander:
         if key[0] == "stable":
             return self.stable[key[1]].pose
         if key[0] == "handoff":
-            return self.handoffs[key[1]].pose
+            pose = self._handoff_pose_cache.get(key)
+            if pose is None:
+                _, i, carrier, g = key
+                q = self._handoff_q(self.handoffs[i], carrier)
+                pose = self.wc.fk(carrier, q) * self.grasp_pose[g].inverse()
+                self._handoff_pose_cache[key] = pose
+            return pose
         raise KeyError(key)
+
+    @staticmethod
+    def _handoff_q(h: Handoff, arm: str) -> np.ndarray:
+        for ag in (*h.first, *h.second):
+            if ag.arm == arm:
+                return np.asarray(ag.q, float)
+        raise KeyError(arm)
+
+    @staticmethod
+    def _handoff_grasp_of(h: Handoff, arm: str) -> int:
+        for ag in (*h.first, *h.second):
+            if ag.arm == arm:
+                return int(ag.grasp)
+        raise KeyError(arm)
 
     def is_goal_pose(self, key: PoseKey) -> bool:
         return key in self.goal_keys
 
-    def _ik(self, arm: str, pose_key: PoseKey, grasp: int, seed_q: np.ndarray | None) -> np.ndarray | None:
+    def _ik(self, arm: str, pose_key: PoseKey, grasp: int, seed_q: np.ndarray | None,
+            others: dict[str, tuple[int, np.ndarray]] | None = None) -> np.ndarray | None:
         """Cached IK: ``arm``'s grasp frame at ``grasp`` on the object at ``pose_key``, valid
         against the static scene and the object (hand contacts allowed)."""
         key = (arm, pose_key, grasp)
@@ -237,8 +265,12 @@ class Expander:
         q = self.wc.ik(arm, target, self.rng, seed_q=seed_q, restarts=self.ik_restarts)
         if q is not None:
             configs = {a: self.home[a] for a in self.arms}
+            holding = {arm: self.grasp_pose[grasp]}
+            for a, (g, qa) in (others or {}).items():
+                configs[a] = qa
+                holding[a] = self.grasp_pose[g]
             configs[arm] = q
-            if not self.wc.state_valid(configs, pose, {arm: self.grasp_pose[grasp]}):
+            if not self.wc.state_valid(configs, pose, holding):
                 q = None
         self._ik_cache[key] = q
         return q
@@ -253,24 +285,42 @@ class Expander:
         if pose_key[0] == "stable":
             out = [(ag.grasp, np.asarray(ag.q, float)) for ag in self.stable[pose_key[1]].grasps.get(arm, [])]
         elif pose_key[0] == "handoff":
-            h = self.handoffs[pose_key[1]]
-            out = [(ag.grasp, np.asarray(ag.q, float)) for ag in (*h.first, *h.second) if ag.arm == arm]
+            _, i, carrier, gc = pose_key
+            h = self.handoffs[i]
+            qc = self._handoff_q(h, carrier)
+            if arm == carrier:
+                out = [(gc, qc)]
+            elif gc == self._handoff_grasp_of(h, carrier) and any(ag.arm == arm for ag in (*h.first, *h.second)):
+                out = [(self._handoff_grasp_of(h, arm), self._handoff_q(h, arm))]  # as precomputed
+            else:
+                out = self._family_ik(arm, pose_key, {carrier: (gc, qc)}, exclude={gc})
         else:
-            pose = self.pose_of(pose_key)
-            for g in sorted(self.grasp_pose):
-                target = pose * self.grasp_pose[g]
-                if np.linalg.norm(target.position - self._shoulders[arm]) > ARM_REACH:
-                    continue  # out of reach: skip the IK
-                q = self._ik(arm, pose_key, g, self.home[arm])
-                if q is not None:
-                    out.append((g, q))
+            out = self._family_ik(arm, pose_key, None)
         self._grasp_confs[key] = out
+        return out
+
+    def _family_ik(self, arm: str, pose_key: PoseKey, others, exclude=frozenset(),
+                   limit: int | None = None) -> list[tuple[int, np.ndarray]]:
+        """IK over the whole grasp family (reachable grasps only), at most ``limit`` found."""
+        pose = self.pose_of(pose_key)
+        out = []
+        for g in sorted(self.grasp_pose):
+            if g in exclude:
+                continue
+            target = pose * self.grasp_pose[g]
+            if np.linalg.norm(target.position - self._shoulders[arm]) > ARM_REACH:
+                continue  # out of reach: skip the IK
+            q = self._ik(arm, pose_key, g, self.home[arm], others)
+            if q is not None:
+                out.append((g, q))
+                if limit is not None and len(out) >= limit:
+                    break
         return out
 
     def held_conf(self, arm: str, pose_key: PoseKey, grasp: int, seed_q: np.ndarray) -> np.ndarray | None:
         """A configuration of ``arm`` holding with ``grasp`` at ``pose_key``: a precomputed one
         with that grasp when there is one, else IK online (cached)."""
-        for g, q in self.grasp_confs(arm, pose_key) if pose_key[0] in ("stable", "handoff") else ():
+        for g, q in self.grasp_confs(arm, pose_key) if pose_key[0] == "stable" else ():
             if g == grasp:
                 return q
         if pose_key in (START_POSE, GOAL_POSE):
@@ -452,45 +502,52 @@ class Expander:
         return None
 
     def _to_handoff(self, n: Node, U: ArmSet, hstate) -> list[Candidate]:
-        """U carries the object to a handoff pose of ``hstate``; the other set grasps it."""
-        if any(a not in n.holding for a in U):
-            return []
+        """U carries the object to a handoff of ``hstate``: U's arm goes to the handoff's
+        configuration for it and, holding its own grasp, puts the object where that grasp
+        puts it; the other set grasps it there (the precomputed grasp when U's grasp is the
+        handoff's, otherwise IK over the grasp family)."""
+        if len(U) != 1 or any(a not in n.holding for a in U):
+            return []  # k > 1: see the module docstring
+        (u,) = U
         V = self._other_set(hstate, U)
         out = []
         for h in self._handoffs_for(hstate):
-            vg = self._handoff_grasps(h, V)
-            if vg is None:
-                continue
-            pk = ("handoff", h.index)
-            targets: dict[str, object] = {a: (a, pk, n.holding[a], n.configs[a]) for a in U}
-            targets.update({a: q for a, (_, q) in vg.items()})
-            holding = {a: n.holding[a] for a in U}
-            holding.update({a: g for a, (g, _) in vg.items()})
-            out.append(Candidate(("handoff", h.index), "handoff_transfer", "handoff", (*U, *V), hstate.name, pk,
-                                 holding, targets,
-                                 f"{'+'.join(U)} carry the object to handoff {h.index}, {'+'.join(V)} grasp it"))
+            pk = ("handoff", h.index, u, n.holding[u])
+            for combo in self._lazy_set_options(V, pk):
+                out.append(self._handoff_candidate(n, h, pk, {u: (n.holding[u], self._handoff_q(h, u))}, combo,
+                                                   (), "handoff_transfer", hstate.name,
+                                                   f"{u} carry the object to handoff {h.index}, "
+                                                   f"{'+'.join(V)} grasp it"))
         return out
 
+    def _lazy_set_options(self, arm_set: ArmSet, pk: PoseKey):
+        """Grasp options of ``arm_set`` at a handoff pose, resolved only when asked for (a
+        single lazy option per handoff keeps candidate listing cheap)."""
+        return [("lazy", arm_set, pk)]
+
+    def _handoff_candidate(self, n: Node, h: Handoff, pk: PoseKey, keep: dict, combo, release: ArmSet,
+                           edge_type: str, to_state: str, comment: str) -> Candidate:
+        targets: dict[str, object] = {a: self.home[a] for a in release}
+        targets.update({a: q for a, (_, q) in keep.items()})
+        targets["__grasp__"] = combo  # resolved in resolve(): the receiving set's grasps
+        holding = {a: g for a, (g, _) in keep.items()}
+        return Candidate(("handoff", h.index), edge_type, "handoff", (*keep, *combo[1]), to_state, pk,
+                         holding, targets, comment)
+
     def _handoff_to_handoff(self, n: Node, state, other, shared: ArmSet) -> list[Candidate]:
-        if any(a not in n.holding for a in shared):
+        if len(shared) != 1 or any(a not in n.holding for a in shared):
             return []
+        (s_arm,) = shared
         release = self._other_set(state, shared)
         W = self._other_set(other, shared)
         out = []
         for h in self._handoffs_for(other):
-            wg = self._handoff_grasps(h, W)
-            if wg is None:
-                continue
-            pk = ("handoff", h.index)
-            targets: dict[str, object] = {a: self.home[a] for a in release}
-            targets.update({a: (a, pk, n.holding[a], n.configs[a]) for a in shared})
-            targets.update({a: q for a, (_, q) in wg.items()})
-            holding = {a: n.holding[a] for a in shared}
-            holding.update({a: g for a, (g, _) in wg.items()})
-            out.append(Candidate(("handoff", h.index), "handoff_handoff", "handoff", (*shared, *W), other.name, pk,
-                                 holding, targets,
-                                 f"{'+'.join(release)} release, {'+'.join(shared)} carry the object to handoff "
-                                 f"{h.index}, {'+'.join(W)} grasp it"))
+            pk = ("handoff", h.index, s_arm, n.holding[s_arm])
+            for combo in self._lazy_set_options(W, pk):
+                out.append(self._handoff_candidate(n, h, pk, {s_arm: (n.holding[s_arm], self._handoff_q(h, s_arm))},
+                                                   combo, release, "handoff_handoff", other.name,
+                                                   f"{'+'.join(release)} release, {s_arm} carry the object to "
+                                                   f"handoff {h.index}, {'+'.join(W)} grasp it"))
         return out
 
     def resolve(self, n: Node, c: Candidate) -> Node | None:
@@ -498,6 +555,16 @@ class Expander:
         configs = {a: self.home[a] for a in self.arms}
         configs.update({a: n.configs[a] for a in n.holding})  # holders stay unless targeted
         for a, t in c.targets.items():
+            if a == "__grasp__":
+                _, arm_set, pk = t
+                options = self.set_grasp_options(arm_set, pk)
+                if not options:
+                    return None
+                combo = options[int(self.rng.integers(len(options)))]
+                for b, (g, q) in combo.items():
+                    configs[b] = q
+                    c.holding[b] = g
+                continue
             if isinstance(t, tuple):
                 arm, pk, g, seed = t
                 q = self.held_conf(arm, pk, g, seed)
@@ -633,7 +700,7 @@ class Expander:
                     if not ev(qa, qb):
                         self.fail_reasons[f"{name} collision"] += 1
                         return False
-            mid = self.graphs[arm].path(head[-1], tail[0], ev, connect_k=self.connect_k)
+            mid = self.graphs[arm].path(head[-1], tail[0], ev, connect_k=self.connect_k, max_replans=self.max_replans)
             if mid is None:
                 self.fail_reasons["roadmap" + (" carrying" if carry is not None else "")] += 1
                 return False
@@ -649,7 +716,7 @@ class Expander:
             current[arm] = np.asarray(q_goal, float).copy()
             return True
 
-        resting_parent = parent.pose_key[0] != "handoff"
+        resting_parent = parent.pose_key[0] != "handoff"  # the object sits on a surface
         resting_child = child.pose_key[0] != "handoff"
 
         try:
@@ -699,15 +766,26 @@ class Expander:
             return self._cart_cache[key]
         self.deadline.check()
         start = self.wc.fk(arm, q0)
-        dist = RETREAT_DISTANCE if kind == "retreat" else LIFT_HEIGHT
-        n = max(1, int(math.ceil(dist / CARTESIAN_STEP - 1e-9)))
+        offsets: list[np.ndarray] = []  # world-frame translations of the grasp frame
+        if kind == "retreat":
+            back = -start.matrix()[:3, 2]
+            n = max(1, int(math.ceil(RETREAT_DISTANCE / CARTESIAN_STEP - 1e-9)))
+            offsets = [back * RETREAT_DISTANCE * i / n for i in range(1, n + 1)]
+        else:
+            up = np.array([0.0, 0.0, 1.0])
+            n = max(1, int(math.ceil(LIFT_HEIGHT / CARTESIAN_STEP - 1e-9)))
+            offsets = [up * LIFT_HEIGHT * i / n for i in range(1, n + 1)]
+            # then pull the object back horizontally along the grasp's approach axis (out of
+            # a shelf), when that axis is mostly horizontal
+            back = -start.matrix()[:3, 2]
+            back[2] = 0.0
+            if np.linalg.norm(back) > 0.7:
+                back /= np.linalg.norm(back)
+                m = max(1, int(math.ceil(EXTRACT_DISTANCE / (2 * CARTESIAN_STEP) - 1e-9)))
+                offsets += [offsets[-1] + back * EXTRACT_DISTANCE * i / m for i in range(1, m + 1)]
         out = [np.asarray(q0, float)]
-        for i in range(1, n + 1):
-            d = dist * i / n
-            if kind == "retreat":
-                target = start * Pose.of((0.0, 0.0, -d))
-            else:
-                target = Pose.of((0.0, 0.0, d)) * start
+        for off in offsets:
+            target = Pose(start.position + off, start.orientation)
             q = self.wc.ik(arm, target, self.rng, seed_q=out[-1], restarts=0, tol_pos=0.001, tol_ang=0.01)
             if q is None or float(np.max(np.abs(q - out[-1]))) > MAX_CARTESIAN_JUMP:
                 out = None
@@ -723,7 +801,9 @@ class Expander:
     def transition(self, parent: Node, child: Node, c: Candidate) -> Transition | None:
         """Find_Path plus the candidate's plan-level description."""
         t = self.find_path(parent, child)
+        self.attempts_by_edge[c.edge_type] += 1
         if t is None:
+            self.fail_by_edge[c.edge_type] += 1
             return None
         t.kind, t.edge_type, t.arms, t.comment = c.kind, c.edge_type, tuple(c.arms), c.comment
         return t
