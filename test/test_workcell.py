@@ -1,0 +1,301 @@
+"""The pybullet workcell on the real cell files (config/shelves.yaml, config/table.yaml)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pybullet
+import pytest
+
+from gmam_planner.cell import load_cell
+from gmam_planner.geometry import Pose, matrix_to_quat
+from gmam_planner.workcell import (ARM_JOINTS, BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, Workcell,
+                                   _srdf_disabled_pairs)
+
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+OBJ_HALF_H = 0.07
+STABLE_Z = OBJ_HALF_H + 0.002  # stable poses 2 mm above the surface
+
+
+@pytest.fixture(scope="module")
+def shelves() -> Workcell:
+    wc = Workcell(load_cell(CONFIG / "shelves.yaml", require_geometry=True))
+    yield wc
+    wc.close()
+
+
+@pytest.fixture(scope="module")
+def table() -> Workcell:
+    wc = Workcell(load_cell(CONFIG / "table.yaml", require_geometry=True))
+    yield wc
+    wc.close()
+
+
+def top_grasp(yaw: float = 0.0) -> np.ndarray:
+    """Grasp frame orientation approaching straight down."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return matrix_to_quat(np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]]))
+
+
+def side_grasp(angle: float) -> np.ndarray:
+    """Grasp frame orientation approaching horizontally along ``angle``."""
+    z = np.array([np.cos(angle), np.sin(angle), 0.0])
+    y = np.array([-np.sin(angle), np.cos(angle), 0.0])
+    return matrix_to_quat(np.column_stack([np.cross(y, z), y, z]))
+
+
+ORIENTATIONS = [("top", top_grasp(0.0)), ("top", top_grasp(np.pi / 2))] + \
+    [("side", side_grasp(a)) for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)]
+
+
+def can_grasp(wc: Workcell, arm: str, centre, rng, restarts: int = 2) -> bool:
+    """Some top or side grasp of an object centred at ``centre`` has a collision-free IK."""
+    for kind, q in ORIENTATIONS:
+        pos = np.asarray(centre, float) + ([0, 0, 0.04] if kind == "top" else [0, 0, 0])
+        if wc.ik(arm, Pose.of(pos, q), rng, restarts=restarts) is not None:
+            return True
+    return False
+
+
+def surface_points(wc: Workcell, name: str, inset: float = 0.05) -> list[tuple[float, float, float]]:
+    b = wc.cell.obstacle(name)
+    return [(b.position[0] + dx * (b.size[0] / 2 - inset), b.position[1] + dy * (b.size[1] / 2 - inset),
+             b.top + STABLE_Z) for dx in (-1, 0, 1) for dy in (-1, 0, 1)]
+
+
+# ---- description -----------------------------------------------------------------------
+
+def test_joint_names_and_limits_match_urdf(table):
+    assert table.arms == ("a_left", "a_right", "b_left", "b_right")
+    assert table.joint_names("b_right") == [f"baxter_b/right_{j}" for j in ARM_JOINTS]
+    for arm in table.arms:
+        assert table.dof(arm) == 7
+        lo, hi = table.limits(arm)
+        np.testing.assert_allclose(lo, [-1.7017, -2.147, -3.0542, -0.05, -3.059, -1.5708, -3.059], atol=1e-4)
+        np.testing.assert_allclose(hi, [1.7017, 1.047, 3.0542, 2.618, 3.059, 2.094, 3.059], atol=1e-4)
+        np.testing.assert_allclose(table.velocity_limits(arm), [1.5] * 4 + [4.0] * 3)
+
+
+def test_home_configurations_valid(shelves, table):
+    for wc in (shelves, table):
+        home = {a: wc.home(a) for a in wc.arms}
+        for arm, q in home.items():
+            lo, hi = wc.limits(arm)
+            assert np.all(q >= lo) and np.all(q <= hi)
+            assert wc.arm_valid(arm, q)
+        assert wc.state_valid(home, None), wc.colliding_pairs()
+
+
+# ---- kinematics ------------------------------------------------------------------------
+
+def test_fk_ik_round_trip(table):
+    rng = np.random.default_rng(3)
+    done = 0
+    for arm in ("a_left", "b_right"):
+        tries = 0
+        while tries < 50 and done < 6:
+            tries += 1
+            q = table.sample_config(arm, rng)
+            if not table.arm_valid(arm, q):
+                continue
+            target = table.fk(arm, q)
+            sol = table.ik(arm, target, rng, seed_q=q + rng.normal(0, 0.2, 7), restarts=8)
+            assert sol is not None, (arm, q)
+            got = table.fk(arm, sol)
+            assert got.distance(target) <= 0.005 and got.angle(target) <= 0.05
+            lo, hi = table.limits(arm)
+            assert np.all(sol >= lo) and np.all(sol <= hi)
+            done += 1
+    assert done >= 6
+
+
+def test_grasp_frame_convention(shelves):
+    """Grasp frame 1.5 cm behind the <side>_gripper frame, z = approach, y = fingers."""
+    q = np.zeros(7)
+    g = shelves.fk("left", q)
+    a = shelves._arm["left"]
+    pb = shelves.client
+    tips = [j for j in range(pb.getNumJoints(a.body)) if pb.getJointInfo(a.body, j)[12].decode()
+            in ("l_gripper_l_finger", "l_gripper_r_finger")]
+    centres = [np.mean(pb.getAABB(a.body, j), axis=0) for j in tips]
+    mid = (centres[0] + centres[1]) / 2
+    rot = g.matrix()[:3, :3]
+    local = rot.T @ (centres[0] - centres[1])
+    assert abs(local[1]) > 0.03 and abs(local[0]) < 0.01  # fingers separate along y
+    assert abs((rot.T @ (mid - g.position))[1]) < 0.005
+    shelves.set_config("left", shelves.home("left"))
+
+
+# ---- collision checking ----------------------------------------------------------------
+
+def test_arm_inside_obstacles_invalid(shelves, table):
+    rng = np.random.default_rng(0)
+    cases = [(table, "a_left", table.cell.obstacle("table"), (0.6, 0.2)),
+             (shelves, "left", shelves.cell.obstacle("shelf_high"), (0.45, 1.05))]
+    for wc, arm, box, (x, y) in cases:
+        q = None
+        for _, quat in ORIENTATIONS:  # the grasp frame 1 cm inside the board / table top
+            q = wc.ik(arm, Pose.of((x, y, box.top - 0.01), quat), rng, restarts=8, check_collision=False)
+            if q is not None:
+                break
+        assert q is not None
+        assert not wc.arm_valid(arm, q)
+        assert not wc.state_valid({arm: q})
+        assert not wc.motion_valid(arm, wc.home(arm), q)
+        wc.set_config(arm, wc.home(arm))
+    assert shelves.motion_valid("left", shelves.home("left"), shelves.home("left"))
+
+
+def test_two_arms_overlapping_invalid(shelves):
+    rng = np.random.default_rng(1)
+    target = Pose.of((0.65, 0.0, 1.0), top_grasp())
+    ql = shelves.ik("left", target, rng)
+    qr = shelves.ik("right", target, rng)
+    assert ql is not None and qr is not None
+    assert shelves.arm_valid("left", ql) and shelves.arm_valid("right", qr)
+    assert not shelves.state_valid({"left": ql, "right": qr})
+    assert shelves.state_valid({"left": ql, "right": shelves.home("right")})
+    assert not shelves.segment_valid({"right": shelves.home("right")}, {"right": qr})
+    shelves.set_configs({"left": shelves.home("left"), "right": shelves.home("right")})
+
+
+def test_grasped_object_carried_without_false_contacts(shelves):
+    rng = np.random.default_rng(2)
+    bin_top = shelves.cell.obstacle("bin").top
+    grasp = Pose.of((0.0, 0.0, 0.04), top_grasp())  # gripper in object frame
+    q = None
+    for x, y in ((0.32, -0.95), (0.35, -1.0), (0.38, -0.95)):  # top grasps reach the bin's near side
+        obj = Pose.of((x, y, bin_top + STABLE_Z))
+        q = shelves.ik("right", obj * grasp, rng)
+        if q is not None:
+            break
+    assert q is not None
+    others = {"left": shelves.home("left")}
+    held = {"right": grasp}
+    assert shelves.state_valid({"right": q, **others}, obj, held), shelves.colliding_pairs()
+    assert shelves.object_pose_from_grasp("right", q, grasp).distance(obj) < 0.006
+    # sunk 1 cm into the bin: object vs obstacle
+    sunk = Pose.of(obj.position - [0, 0, 0.012], obj.orientation)
+    assert not shelves.state_valid({"right": q}, sunk, {"right": grasp})
+    # fingers through the object: allowed only for the holding arm
+    shifted = Pose.of((0.0, 0.012, 0.04), top_grasp())
+    q2 = shelves.ik("right", obj * shifted, rng, seed_q=q)
+    assert q2 is not None
+    assert not shelves.state_valid({"right": q2}, obj, None)
+    assert shelves.state_valid({"right": q2}, obj, {"right": shifted})
+    # carried 15 cm up along a straight segment: object follows the grasp
+    lifted = shelves.ik("right", Pose.of(obj.position + [0, 0, 0.15], obj.orientation) * grasp, rng, seed_q=q)
+    assert lifted is not None
+    assert shelves.segment_valid({"right": q}, {"right": lifted}, holding=held, resolution=0.02)
+    # the object absent: nothing to touch
+    assert shelves.state_valid({"right": q2}, None)
+    shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
+
+
+def test_merged_model_agrees_with_unmerged_urdf(shelves):
+    """Merging fixed links never misses a self/robot collision of the original model."""
+    pb = pybullet.connect(pybullet.DIRECT)
+    try:
+        share = shelves._share
+        r = pybullet.loadURDF(str(share / BAXTER_URDF), [0, 0, 0.93], useFixedBase=True,
+                              flags=pybullet.URDF_USE_SELF_COLLISION, physicsClientId=pb)
+        info = [pybullet.getJointInfo(r, j, physicsClientId=pb) for j in range(pybullet.getNumJoints(r, physicsClientId=pb))]
+        link = {i[12].decode(): i[0] for i in info}
+        link["base"] = -1
+        for pair in _srdf_disabled_pairs(share / BAXTER_SRDF):
+            a, b = tuple(pair)
+            if a in link and b in link:
+                pybullet.setCollisionFilterPair(r, r, link[a], link[b], 0, physicsClientId=pb)
+        joint = {i[1].decode(): i[0] for i in info}
+        for name, j in joint.items():
+            if name.endswith("_l_finger_joint"):
+                pybullet.resetJointState(r, j, FINGER_OPEN, physicsClientId=pb)
+            elif name.endswith("_r_finger_joint"):
+                pybullet.resetJointState(r, j, -FINGER_OPEN, physicsClientId=pb)
+        name = {v: k for k, v in link.items()}
+        rng = np.random.default_rng(5)
+        missed = extra = n = 0
+        for arm in ("left", "right"):
+            other = ("right_", "r_gripper") if arm == "left" else ("left_", "l_gripper")
+            js = [joint[f"{arm}_{j}"] for j in ARM_JOINTS]
+            for _ in range(300):
+                q = shelves.sample_config(arm, rng)
+                ours = shelves.arm_valid(arm, q) or all(
+                    "obstacle/" in a + b for a, b, _ in shelves.colliding_pairs())
+                pybullet.resetJointStatesMultiDof(r, js, [[v] for v in q], physicsClientId=pb)
+                pybullet.performCollisionDetection(physicsClientId=pb)
+                theirs = not any(c[8] < -1e-4 and not name[c[3]].startswith(other) and not name[c[4]].startswith(other)
+                                 for c in pybullet.getContactPoints(physicsClientId=pb))
+                missed += ours and not theirs
+                extra += theirs and not ours
+                n += 1
+            shelves.set_config(arm, shelves.home(arm))
+        assert missed == 0
+        assert extra <= 0.03 * n  # the pedestal proxy box is slightly larger than its mesh
+    finally:
+        pybullet.disconnect(pb)
+
+
+def test_two_workcells_do_not_interfere(shelves, table):
+    # both fixtures alive: each uses its own client
+    assert shelves.client._client != table.client._client
+    q = shelves.home("left")
+    before = shelves.checks
+    assert shelves.arm_valid("left", q)
+    assert shelves.checks == before + 1
+
+
+def test_render_png(shelves, tmp_path):
+    path = shelves.render(tmp_path / "cell.png", width=160, height=120)
+    from PIL import Image
+    img = Image.open(path)
+    assert img.size == (160, 120)
+    rgb = shelves.render_frame(width=64, height=48)
+    assert rgb.shape == (48, 64, 3) and rgb.dtype == np.uint8 and rgb.std() > 5
+
+
+# ---- the cell designs ------------------------------------------------------------------
+
+def test_shelves_no_surface_shared_but_handoff_possible(shelves):
+    rng = np.random.default_rng(0)
+    cell = shelves.cell
+    for surface in cell.start_surfaces:
+        pts = surface_points(shelves, surface)
+        assert any(can_grasp(shelves, "left", p, rng) for p in pts), surface
+        assert not any(can_grasp(shelves, "right", p, rng) for p in pts), surface
+    pts = surface_points(shelves, "bin")
+    assert any(can_grasp(shelves, "right", p, rng) for p in pts)
+    assert not any(can_grasp(shelves, "left", p, rng) for p in pts)
+    # a handoff pose in the air: left grasps from the top, right from the side
+    obj = np.array([0.6, 0.0, 1.1])
+    ql = shelves.ik("left", Pose.of(obj + [0, 0, 0.04], top_grasp()), rng)
+    qr = shelves.ik("right", Pose.of(obj - [0, 0, 0.03], side_grasp(np.pi / 2)), rng)
+    assert ql is not None and qr is not None
+
+
+def test_table_no_arm_reaches_start_and_goal(table):
+    rng = np.random.default_rng(0)
+    start = surface_points(table, "start_pad")
+    goal = surface_points(table, "bin")
+    reach_start = {a for a in table.arms if any(can_grasp(table, a, p, rng) for p in start)}
+    reach_goal = {a for a in table.arms if any(can_grasp(table, a, p, rng) for p in goal)}
+    assert reach_start == {"a_right"}
+    assert reach_goal == {"b_right"}
+    assert not reach_start & reach_goal
+
+
+def test_table_right_arms_share_no_point(table):
+    rng = np.random.default_rng(0)
+    quats = [q for _, q in ORIENTATIONS[1::2]]
+    hits = 0
+    for z in (1.1,):
+        for x in np.arange(0.3, 1.21, 0.2):
+            for y in np.arange(-0.3, 1.91, 0.2):
+                p = (x, y, z)
+                if not any(table.ik("a_right", Pose.of(p, q), rng, restarts=1, check_collision=False) is not None
+                           for q in quats):
+                    continue
+                hits += 1
+                assert not any(table.ik("b_right", Pose.of(p, q), rng, restarts=2, check_collision=False) is not None
+                               for q in quats), p
+    assert hits > 5
