@@ -516,14 +516,10 @@ class Workcell:
         object are ignored)."""
         if q is not None:
             self.set_config(arm, q)
-        me = self._arm_index[arm]
-        self._set_mode(me)
-        owner = self._owner
+        self._set_mode(self._arm_index[arm])
+        # in this mode only pairs of this arm with itself or static parts are computed
         for c in self._contacts():
-            if c[8] >= -CONTACT_TOLERANCE:
-                continue
-            oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
-            if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
+            if c[8] < -CONTACT_TOLERANCE:
                 return False
         return True
 
@@ -543,14 +539,10 @@ class Workcell:
             for arm in holding:
                 a = self._arm[arm]
                 allowed.update((a.body, link) for link in a.hand_links)
-        self._set_mode(-1)
-        owner = self._owner
+        self._set_mode(-1)  # static-static pairs are never computed
         obj = self._object
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
-                continue
-            oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
-            if oa == -1 and ob == -1:
                 continue
             if c[1] == obj and (c[2], c[4]) in allowed:
                 continue
