@@ -28,6 +28,8 @@ import statistics
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -233,6 +235,14 @@ def _silence_stdout() -> None:
 def _worker_init(params: str, cache_dir: str | None, quiet: bool = True) -> None:
     if quiet:
         _silence_stdout()
+    try:
+        _worker_setup(params, cache_dir)
+    except Exception as exc:  # noqa: BLE001 - reported per task as INTERNAL_ERROR rows
+        import traceback
+        _WORKER["error"] = f"worker set-up failed: {exc!r}\n{traceback.format_exc(limit=4)}"
+
+
+def _worker_setup(params: str, cache_dir: str | None) -> None:
     from .automaton import build_automaton
     from .cell import load_cell
     from .planner import Planner
@@ -249,6 +259,8 @@ def _worker_solve(task: tuple) -> dict:
     from .planner import PlanningRequest
     from .plan import PlanStatistics
     query, method, start, goal, timeout, seed = task
+    if "planner" not in _WORKER:
+        return _row(query, method, seed, 5, _WORKER.get("error", "worker not set up"), None, 0.0)
     req = PlanningRequest(object_start=Pose.of(start[:3], start[3:]), object_goal=Pose.of(goal[:3], goal[3:]),
                           goal_tolerance=0.0, method=method, timeout=timeout, seed=seed)
     t0 = time.monotonic()
@@ -275,15 +287,29 @@ def _order(rows: list[dict], methods: Sequence[str]) -> list[dict]:
 
 def solve_in_process(config: BenchConfig, queries) -> list[dict]:
     tasks = _tasks(queries, config.methods, config.timeout, config.seed)
-    ctx = mp.get_context("spawn")
     rows: list[dict] = []
     jobs = min(config.jobs or 1, len(tasks))
-    with ctx.Pool(jobs, initializer=_worker_init, initargs=(str(config.params), config.cache_dir)) as pool, \
-            _bar(len(tasks), config.progress, f"bench ({jobs} jobs)") as bar:
-        for row in pool.imap_unordered(_worker_solve, tasks, chunksize=1):
-            rows.append(row)
-            bar.update(1)
-            bar.set_postfix_str(f"q{row['query']} {row['method']}: {row['status']}")
+    # ProcessPoolExecutor (not multiprocessing.Pool): a worker that dies raises BrokenProcessPool
+    # instead of hanging the bench.
+    pool = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"), initializer=_worker_init,
+                               initargs=(str(config.params), config.cache_dir))
+    try:
+        with _bar(len(tasks), config.progress, f"bench ({jobs} jobs)") as bar:
+            futures = [pool.submit(_worker_solve, t) for t in tasks]
+            for fut in as_completed(futures):
+                try:
+                    row = fut.result()
+                except BrokenProcessPool as exc:
+                    raise RuntimeError(f"a bench worker process died ({exc}); no results written") from None
+                rows.append(row)
+                bar.update(1)
+                bar.set_postfix_str(f"q{row['query']} {row['method']}: {row['status']}")
+    except BaseException:
+        for proc in list(getattr(pool, "_processes", {}).values()):  # do not wait out running plans
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return _order(rows, config.methods)
 
 

@@ -196,6 +196,16 @@ def test_unreadable_params_exit_2(tmp_path, capsys):
     assert "'--params'" in capsys.readouterr().err
 
 
+def test_worker_setup_failure_gives_internal_error_rows(tmp_path):
+    bench._WORKER.clear()
+    try:
+        bench._worker_init(str(tmp_path / "missing.yaml"), None, quiet=False)
+        r = bench._worker_solve((0, "gmam", [0.5, 1.1, 0.82, 0, 0, 0, 1], [0.45, -1.05, 0.772, 0, 0, 0, 1], 1.0, 7))
+    finally:
+        bench._WORKER.clear()
+    assert r["status"] == "INTERNAL_ERROR" and not r["success"] and "set-up failed" in r["message"]
+
+
 # ---- the summary on hand-made rows ----------------------------------------------------------
 
 def row(q, m, status, t, exp=None, dur=None, tr=None, **extra):
