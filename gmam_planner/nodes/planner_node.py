@@ -28,7 +28,7 @@ from ..bag import write_plan_bag
 from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
-from ..workcell import Workcell
+from ..workcell import BAXTER_URDF, Workcell, find_share_dir
 from .common import LATCHED, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
@@ -50,6 +50,8 @@ class PlannerNode(Node):
         self.cell = load_node_cell(self, require_geometry=True)
         self.workcell = Workcell(self.cell)
         self.bag_dir = Path(self.cell.planner.bag_dir).expanduser()
+        urdf = (find_share_dir() / BAXTER_URDF).read_text()
+        self._descriptions = {robot.name: urdf for robot in self.cell.robots}
         self._received: dict[str, object] = {}
         self.planner: Planner | None = None
         for key, (msg_type, topic) in {
@@ -111,7 +113,7 @@ class PlannerNode(Node):
             if req.record and res.success:
                 try:
                     res.bag_path = str(write_plan_bag(self.bag_dir, time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}", request, result.plan,
-                                                      self.workcell.robot_descriptions()))
+                                                      self._descriptions))
                 except OSError as exc:
                     res.message += f"; bag not written: {exc}"
         self.get_logger().info(f"{request.method} request (seed {req.seed}): {res.message} "

@@ -1,0 +1,85 @@
+"""A separate ROS process: late subscriber to the artifacts, then a battery of plan requests.
+
+Usage: plan_requests.py QUERIES_JSON OUT_DIR.  Prints one JSON line with what it saw; a solved
+plan is saved to OUT_DIR/plan.npz for the test to check geometrically.
+"""
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+
+from gmam_msgs.msg import Artifacts, Heuristic, RoadmapArray
+from gmam_msgs.srv import PlanManipulation
+from gmam_msgs_py.plan_conv import plan_from_response
+from gmam_planner.geometry import Pose
+from gmam_planner.nodes.common import LATCHED
+from gmam_planner.ros_client import PlanClient, make_request
+
+
+def main() -> int:
+    query = json.loads(Path(sys.argv[1]).read_text())
+    out_dir = Path(sys.argv[2])
+    rclpy.init()
+    node = Node("test_plan_client")
+    seen: dict[str, object] = {}
+    for topic, msg_type in (("/gmam/artifacts", Artifacts), ("/gmam/roadmaps", RoadmapArray),
+                            ("/gmam/heuristic", Heuristic)):
+        node.create_subscription(msg_type, topic, lambda m, t=topic: seen.setdefault(t, m), LATCHED)
+    client = PlanClient(node)
+    if not client.wait(240.0):
+        print("service not available", file=sys.stderr)
+        return 1
+    deadline = time.monotonic() + 120.0
+    while len(seen) < 3 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.2)
+    start = Pose(np.array(query["start"][:3]), np.array(query["start"][3:]))
+    goal = Pose(np.array(query["goal"][:3]), np.array(query["goal"][3:]))
+    air = Pose(start.position + np.array([0.0, 0.0, 0.3]), start.orientation)
+    bad_quat = Pose(start.position, np.array([0.0, 0.0, 0.0, 2.0]))
+    nan_pose = Pose(np.array([np.nan, 0.0, 1.0]), start.orientation)
+    requests = {
+        "nan": make_request(nan_pose, goal),
+        "non_unit_quaternion": make_request(start, bad_quat),
+        "not_on_surface": make_request(air, goal),
+        "unknown_method": make_request(start, goal, method="teleport"),
+        "negative_timeout": make_request(start, goal, timeout=-1.0),
+        "tiny_timeout": make_request(start, goal, timeout=0.05),
+    }
+    results = {}
+    for name, req in requests.items():
+        t0 = time.monotonic()
+        res = client.call_ready(req, 120.0)
+        results[name] = {"success": res.success, "status": res.status, "message": res.message,
+                         "elapsed": time.monotonic() - t0}
+    # Several clients at once: all answered (queued by the node).
+    futures = [client.client.call_async(make_request(start, goal, method="bogus")) for _ in range(3)]
+    deadline = time.monotonic() + 60.0
+    while not all(f.done() for f in futures) and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    results["concurrent_answered"] = sum(1 for f in futures if f.done())
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3, record=True), 200.0)
+    results["solve"] = {"success": res.success, "status": res.status, "message": res.message,
+                        "bag_path": res.bag_path, "points": len(res.trajectory.points),
+                        "transitions": [t.kind for t in res.transitions]}
+    if res.success:
+        plan = plan_from_response(res)
+        np.savez(out_dir / "plan.npz", times=plan.trajectory.times, positions=plan.trajectory.positions,
+                 object_poses=plan.trajectory.object_poses, joint_names=np.array(plan.trajectory.joint_names),
+                 holding=np.array(plan.trajectory.holding))
+    after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
+    results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
+    results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}
+    results["roadmap_sizes"] = {r.arm: len(r.vertices) // max(1, r.dof) for r in seen["/gmam/roadmaps"].roadmaps} \
+        if "/gmam/roadmaps" in seen else {}
+    print(json.dumps(results))
+    node.destroy_node()
+    rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+"""The three nodes across real processes: latched artifacts, the planning service, bags.
+
+A client in another process is a late subscriber to the preprocessing artifacts, sends bad
+requests of every kind (each must fail with a message naming the problem while the node keeps
+serving), several concurrent calls, and one real query whose plan is re-checked here.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import CONFIG, ROOT
+from gmam_planner.bag import read_plan_bag
+from gmam_planner.cell import load_cell
+from gmam_planner.launcher import Launch
+from gmam_planner.plan import Plan, PlanStatistics, Trajectory
+from gmam_planner.preprocess import preprocess
+from gmam_planner.queries import random_queries
+from gmam_planner.workcell import Workcell
+
+PARAMS = CONFIG / "shelves.yaml"
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory, ros_env):
+    cell = load_cell(PARAMS, require_geometry=True)
+    artifacts, _ = preprocess(cell, progress=False)  # warm the cache the node will load
+    wc = Workcell(cell)
+    start, goal = random_queries(cell, wc, 1, seed=3)[0]
+    tmp = tmp_path_factory.mktemp("nodes")
+    query = tmp / "query.json"
+    query.write_text(json.dumps({"start": start.as_list(), "goal": goal.as_list()}))
+    bag_cell = tmp / "cell.yaml"  # the shipped cell, bags redirected into the test's folder
+    doc = yaml.safe_load(PARAMS.read_text())
+    doc["/**"]["ros__parameters"].setdefault("planner", {})["bag_dir"] = str(tmp / "bags")
+    bag_cell.write_text(yaml.safe_dump(doc))
+    log = tmp / "nodes.log"
+    with open(log, "w") as out, Launch(bag_cell, out=out, env=ros_env) as launch:
+        client = subprocess.run([sys.executable, str(ROOT / "test" / "clients" / "plan_requests.py"), str(query), str(tmp)],
+                                env=ros_env, capture_output=True, text=True, timeout=600)
+        alive = {n: p.poll() is None for n, p in launch.procs.items()}
+    assert client.returncode == 0, client.stderr[-3000:] + log.read_text()[-3000:]
+    results = json.loads(client.stdout.strip().splitlines()[-1])
+    yield cell, wc, artifacts, start, goal, results, tmp, alive, log.read_text()
+    wc.close()
+
+
+def test_nodes_stay_up(session):
+    *_, alive, log = session
+    assert all(alive.values()), log[-3000:]
+    assert "ready:" in log
+
+
+def test_late_subscriber_in_another_process_receives_artifacts(session):
+    cell, _, artifacts, *_rest = session
+    results = _rest[2]
+    assert set(results["latched"]) == {"/gmam/artifacts", "/gmam/roadmaps", "/gmam/heuristic"}
+    assert set(results["latched"].values()) == {cell.digest()}
+    assert results["roadmap_sizes"] == {a: len(r.vertices) for a, r in artifacts.roadmaps.items()}
+
+
+@pytest.mark.parametrize("name,fragment", [
+    ("nan", "object_start"), ("non_unit_quaternion", "object_goal"), ("not_on_surface", "object_start"),
+    ("unknown_method", "method"), ("negative_timeout", "timeout"),
+])
+def test_bad_requests_get_clear_errors(session, name, fragment):
+    r = session[5][name]
+    assert not r["success"] and r["status"] == 1, r
+    assert fragment in r["message"]
+
+
+def test_timeout_returns_promptly_with_timeout_status(session):
+    r = session[5]["tiny_timeout"]
+    assert r["status"] == 3 and r["elapsed"] < 10.0, r
+
+
+def test_concurrent_calls_all_answered_and_node_still_serves(session):
+    results = session[5]
+    assert results["concurrent_answered"] == 3
+    assert results["still_serving"]
+
+
+def test_service_plan_is_valid_and_bag_reads_back(session):
+    from test_planner import check_plan
+    cell, wc, artifacts, start, goal, results, tmp, *_ = session
+    solve = results["solve"]
+    assert solve["success"], solve
+    z = np.load(tmp / "plan.npz")
+    traj = Trajectory(list(z["joint_names"]), z["times"], z["positions"], z["object_poses"], list(z["holding"]))
+    plan = Plan([], traj, PlanStatistics())
+    problems = check_plan(cell, wc, artifacts.home, plan, start, goal, cell.planner.goal_tolerance)
+    assert not problems, problems[:10]
+    request, recorded = read_plan_bag(solve["bag_path"])
+    assert str(tmp / "bags") in solve["bag_path"]
+    np.testing.assert_allclose(recorded.trajectory.positions, traj.positions)
+    np.testing.assert_allclose(recorded.trajectory.times, traj.times, atol=1e-9)
+    assert [t.kind for t in recorded.transitions] == solve["transitions"]
