@@ -36,7 +36,7 @@
       # goal bin, top face at 0.70
       bin: {size: [0.30, 0.30, 0.70], position: [0.45, -1.05, 0.35], color: [0.95, 0.85, 0.1, 1.0]}
     object:
-      size: [0.05, 0.05, 0.14]
+      size: [0.04, 0.04, 0.14]  # closed side must fit the right gripper (half-round tips, 0.046 m open)
       mass: 0.3
     surfaces:
       start: [shelf_low, shelf_high]

@@ -41,7 +41,7 @@
       # goal bin top at 0.75 (B's front-right)
       bin: {size: [0.30, 0.30, 0.75], position: [1.00, 2.55, 0.375], color: [0.95, 0.85, 0.1, 1.0]}
     object:
-      size: [0.05, 0.05, 0.14]
+      size: [0.04, 0.04, 0.14]  # closed side must fit the right gripper (half-round tips, 0.046 m open)
       mass: 0.3
     surfaces:
       start: [start_pad]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
@@ -30,7 +31,9 @@ from .geometry import Pose, matrix_to_quat, quat_to_matrix, yaw_quat
 log = logging.getLogger(__name__)
 
 # Baxter electric gripper as modelled by the workcell: inner faces of the fully open paddles
-# are 0.0577 m apart (workcell.py); the finger tips reach 1.5 cm beyond the grasp frame.
+# are 0.0577 m apart (workcell.py) for the LEFT gripper's paddle tips; the URDF's RIGHT gripper
+# has half-round tips (cylinders, r = 8 mm) whose inner faces are only about 0.048 m apart, see
+# gripper_opening(), which measures it; the finger tips reach 1.5 cm beyond the grasp frame.
 GRIPPER_OPENING = 0.0577
 GRASP_MARGIN = 0.004  # the object's closed side must be this much narrower than the opening
 GRASP_DEPTH = 0.02  # grasp frame this far inside the face it approaches (palm stays outside)
@@ -448,8 +451,37 @@ def check_sigs(cell: Cell, stable_poses: list[StablePose], handoffs: list[Handof
 
 # ---- entry points --------------------------------------------------------------------------
 
+def gripper_opening(wc, arm: str) -> float:
+    """Free width between the fully open fingers of ``arm`` (m), measured on the workcell's
+    collision shapes: rays cast along the closing axis (y) from the grasp frame's axis, at
+    depths along the approach axis over the finger tips, hit the inner faces."""
+    pb = wc.client
+    info = wc._arm[arm]  # workcell internals: body id and hand links
+    saved = wc.config(arm)
+    wc.set_config(arm, wc.home(arm))
+    try:
+        m = wc.fk(arm).matrix()
+        y, z, o = m[:3, 1], m[:3, 2], m[:3, 3]
+        width = math.inf
+        for dz in np.linspace(-0.015, 0.015, 7):
+            c = o + z * dz
+            half = []
+            for sign in (1.0, -1.0):
+                hit = math.inf
+                for r in pb.rayTestBatch([c.tolist()], [(c + sign * 0.06 * y).tolist()]):
+                    if r[0] == info.body and r[1] in info.hand_links:
+                        hit = 0.06 * r[2]
+                half.append(hit)
+            width = min(width, sum(half))
+        return width if math.isfinite(width) else GRIPPER_OPENING
+    finally:
+        wc.set_config(arm, saved)
+
+
 def make_context(wc, cell: Cell, grasps: list[Grasp] | None = None) -> _Context:
-    grasps = grasps if grasps is not None else grasp_family(cell.obj.size)
+    if grasps is None:
+        opening = min(gripper_opening(wc, a) for a in wc.arms)  # every arm must fit every grasp
+        grasps = grasp_family(cell.obj.size, opening=opening)
     return _Context(wc, cell, grasps, _shoulders(wc), home_configs(wc), cell.preprocessing.ik_restarts)
 
 
