@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.gmam-setup-done
-DEMO_PARAMS ?= config/table.yaml
+DEMO_PARAMS ?= config/shelves.yaml
 
 .PHONY: setup demo test bench clean distclean
 
@@ -19,7 +19,7 @@ $(STAMP): requirements.txt requirements-build.txt constraints.txt setup.py tools
 	@echo "gmam_planner: environment ready in $(VENV)"
 
 demo: $(STAMP)
-	$(VENV)/bin/gmam automaton --params $(DEMO_PARAMS)
+	$(VENV)/bin/gmam demo --params $(DEMO_PARAMS)
 
 test: $(STAMP)
 	$(PY) -m pytest test -q
