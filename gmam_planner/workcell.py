@@ -50,7 +50,8 @@ from .geometry import Pose, yaw_quat
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
 CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
-HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
+HIDDEN_POSITION = (0.0, 0.0, -50.0)
+MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used  # where the object goes when it is absent
 BAXTER_URDF = "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
 BAXTER_SRDF = "example-robot-data/robots/baxter_description/srdf/baxter_manipulation.srdf"
 FINGER_OPEN = 0.020833
@@ -263,6 +264,8 @@ class Workcell:
                 continue  # links without collision geometry
             self._colliders.setdefault(owner, []).append(key)
         self._mode: int | None = None
+        self._filter_state: dict[int, tuple[int, int]] = {}
+        self._streak, self._streak_arm = 0, -1
         self._set_mode(-1)
         self._object_pose: Pose | None = None
         self.set_object_pose(None)
@@ -480,31 +483,56 @@ class Workcell:
 
     def _set_mode(self, mode: int) -> None:
         """Collision filter mode: -1 = everything that moves (state_valid); i >= 0 = only
-        arm i against the static parts and itself (arm_valid), every other pair is skipped."""
+        arm i against the static parts and itself (arm_valid), every other pair is skipped.
+
+        Static parts always accept every arm and the object; a mode only changes the masks of
+        the arms and the object, and only those that differ from the current ones."""
         if mode == self._mode:
             return
         pb = self._pb
         n = len(self.arms)
         all_arms = self._all_arms_bits
+        current = self._filter_state
         for owner, keys in self._colliders.items():
-            if mode == -1:
-                if owner == -1:
-                    group, mask = self._static_bit, all_arms | self._object_bit
-                elif owner == -2:
-                    group, mask = self._object_bit, self._static_bit | all_arms
-                else:
-                    group, mask = 1 << (1 + owner), self._static_bit | all_arms | self._object_bit
+            if owner == -1:
+                group, mask = self._static_bit, all_arms | self._object_bit
+            elif owner == -2:
+                group = self._object_bit
+                mask = self._static_bit | all_arms if mode == -1 else 0
+            elif mode == -1:
+                group, mask = 1 << (1 + owner), self._static_bit | all_arms | self._object_bit
+            elif owner == mode:
+                group, mask = 1 << (1 + owner), self._static_bit | (1 << (1 + owner))
             else:
-                me = 1 << (1 + mode)
-                if owner == -1:
-                    group, mask = self._static_bit, me
-                elif owner == mode:
-                    group, mask = me, self._static_bit | me
-                else:
-                    group, mask = 1 << (1 + owner) if owner >= 0 else 1 << (1 + n), 0
+                group, mask = 1 << (1 + owner), 0
+            if current.get(owner) == (group, mask):
+                continue
             for body, link in keys:
                 pb.setCollisionFilterGroupMask(body, link, group, mask)
+            current[owner] = (group, mask)
         self._mode = mode
+        self._refresh_pairs()
+
+    def _refresh_pairs(self) -> None:
+        """Make the broadphase re-filter every pair after a mask change.
+
+        Bullet applies group/mask only when a pair is created: pairs created before stay
+        (harmless: arm_valid filters contacts by owner) and pairs that began to overlap
+        while masked out would be missing.  Teleporting every robot (each to its own far
+        place) and the object for one collision pass re-creates all their pairs under the
+        current masks."""
+        pb = self._pb
+        saved = []
+        for k, body in enumerate(self._robot_bodies.values()):
+            pos, orn = pb.getBasePositionAndOrientation(body)
+            saved.append((body, pos, orn))
+            pb.resetBasePositionAndOrientation(body, [1000.0 * (k + 1), 0.0, 0.0], orn)
+        pos, orn = pb.getBasePositionAndOrientation(self._object)
+        saved.append((self._object, pos, orn))
+        pb.resetBasePositionAndOrientation(self._object, [-1000.0, 0.0, 0.0], orn)
+        pb.performCollisionDetection()
+        for body, pos, orn in saved:
+            pb.resetBasePositionAndOrientation(body, pos, orn)
 
     def _contacts(self):
         self._pb.performCollisionDetection()
@@ -516,10 +544,20 @@ class Workcell:
         object are ignored)."""
         if q is not None:
             self.set_config(arm, q)
-        self._set_mode(self._arm_index[arm])
-        # in this mode only pairs of this arm with itself or static parts are computed
+        me = self._arm_index[arm]
+        # A run of checks for one arm (roadmap construction) switches to that arm's filter
+        # mode (others' pairs skipped); isolated checks stay in the full mode, which is also
+        # correct here, because a mode switch costs about as much as 20 checks.
+        if self._mode != me:
+            self._streak = self._streak + 1 if self._streak_arm == me else 1
+            self._streak_arm = me
+            self._set_mode(me if self._streak >= MODE_SWITCH_STREAK else -1)
+        owner = self._owner
         for c in self._contacts():
-            if c[8] < -CONTACT_TOLERANCE:
+            if c[8] >= -CONTACT_TOLERANCE:
+                continue
+            oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
+            if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
                 return False
         return True
 
@@ -540,6 +578,7 @@ class Workcell:
                 a = self._arm[arm]
                 allowed.update((a.body, link) for link in a.hand_links)
         self._set_mode(-1)  # static-static pairs are never computed
+        self._streak = 0
         obj = self._object
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:

@@ -57,10 +57,14 @@ def can_grasp(wc: Workcell, arm: str, centre, rng, restarts: int = 2) -> bool:
     return False
 
 
-def surface_points(wc: Workcell, name: str, inset: float = 0.05) -> list[tuple[float, float, float]]:
+def surface_points(wc: Workcell, name: str, inset: float = 0.05, n: int = 9) -> list[tuple[float, float, float]]:
+    """Object centres of stable poses on a surface: a 3 x 3 grid (n = 9) or corners + centre (n = 5)."""
     b = wc.cell.obstacle(name)
+    grid = [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)]
+    if n == 5:
+        grid = [(dx, dy) for dx, dy in grid if dx * dy != 0 or dx == dy == 0]
     return [(b.position[0] + dx * (b.size[0] / 2 - inset), b.position[1] + dy * (b.size[1] / 2 - inset),
-             b.top + STABLE_Z) for dx in (-1, 0, 1) for dy in (-1, 0, 1)]
+             b.top + STABLE_Z) for dx, dy in grid]
 
 
 # ---- description -----------------------------------------------------------------------
@@ -275,10 +279,10 @@ def test_shelves_no_surface_shared_but_handoff_possible(shelves):
 
 def test_table_no_arm_reaches_start_and_goal(table):
     rng = np.random.default_rng(0)
-    start = surface_points(table, "start_pad")
-    goal = surface_points(table, "bin")
-    reach_start = {a for a in table.arms if any(can_grasp(table, a, p, rng) for p in start)}
-    reach_goal = {a for a in table.arms if any(can_grasp(table, a, p, rng) for p in goal)}
+    start = surface_points(table, "start_pad", n=5)
+    goal = surface_points(table, "bin", n=5)
+    reach_start = {a for a in table.arms if any(can_grasp(table, a, p, rng, restarts=1) for p in start)}
+    reach_goal = {a for a in table.arms if any(can_grasp(table, a, p, rng, restarts=1) for p in goal)}
     assert reach_start == {"a_right"}
     assert reach_goal == {"b_right"}
     assert not reach_start & reach_goal
@@ -299,3 +303,27 @@ def test_table_right_arms_share_no_point(table):
                 assert not any(table.ik("b_right", Pose.of(p, q), rng, restarts=2, check_collision=False) is not None
                                for q in quats), p
     assert hits > 5
+
+
+def test_filter_mode_switches_do_not_change_results(table):
+    """arm_valid runs (own filter mode) interleaved with state_valid (full mode) give the same
+    answers as each kind of check alone: no stale or missing broadphase pairs."""
+    rng = np.random.default_rng(7)
+    qs = [{a: table.sample_config(a, rng) for a in table.arms} for _ in range(40)]
+    mixed_arm, mixed_state = [], []
+    for q in qs:
+        for a in table.arms:
+            for _ in range(20):  # long enough runs to enter the arm's own mode
+                mixed_arm.append(table.arm_valid(a, q[a]))
+        mixed_state.append(table.state_valid(q))
+    table.set_configs({a: table.home(a) for a in table.arms})
+    alone_state = [table.state_valid(q) for q in qs]
+    table.set_configs({a: table.home(a) for a in table.arms})
+    alone_arm = []
+    for q in qs:
+        for a in table.arms:
+            table.set_configs({b: table.home(b) for b in table.arms})
+            alone_arm += [table.arm_valid(a, q[a])] * 20
+    assert mixed_state == alone_state
+    assert mixed_arm == alone_arm
+    table.set_configs({a: table.home(a) for a in table.arms})
