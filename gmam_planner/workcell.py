@@ -17,17 +17,27 @@ Frames and conventions
 
 Collision checking
 ------------------
-Collision filter groups: bit 0 = static (obstacles and every robot's torso, pedestal, head),
-bit 1+i = arm i, bit 1+n = the object.  Static parts never test against each other, so a
-query only computes the pairs that involve something that moves.  The SRDF's
-``disable_collisions`` pairs are switched off with ``setCollisionFilterPair``.  A contact
-counts when its signed distance is below ``-CONTACT_TOLERANCE`` (0.1 mm), so touching at
-exactly zero distance (and the 2 mm gap under a stable pose) is free.
+The URDF is loaded with ``URDF_MERGE_FIXED_LINKS`` (fixed links merged into their moving
+parent: joint resets and FK about 2.5x cheaper).  The SRDF's ``disable_collisions`` pairs are
+mapped onto the merged links (a merged pair is off when the pair of its principal links is
+off, the torso standing for the root); members of the root whose checks would be lost that way
+(the two head spheres; the pedestal, as its bounding box) get static proxy bodies.  The
+test suite checks that no collision of the unmerged model is missed.
+
+Collision filter groups: bit 0 = static (obstacles, proxies and every robot's root: torso,
+pedestal, head), bit 1+i = arm i, bit 1+n = the object.  Static parts never test against each
+other.  ``state_valid`` runs in the full mode (everything that moves); a run of
+:data:`MODE_SWITCH_STREAK` consecutive ``arm_valid`` calls for one arm switches to that arm's
+mode, where only its pairs with itself and the static parts are computed.  Bullet applies
+masks only when a broadphase pair is created, so every switch re-creates the pairs (robots
+and object teleported away for one collision pass, about the cost of 20 checks).
+
+A contact counts when its signed distance is below ``-CONTACT_TOLERANCE`` (0.1 mm), so
+touching at exactly zero distance (and the 2 mm gap under a stable pose) is free.
 
 Motion checks interpolate in joint space with at most ``resolution`` rad (default 0.05) per
-joint between samples; at full reach 0.05 rad moves the hand about 5 cm, so obstacles thinner
-than that (shelf boards are 2 cm) can in principle be tunnelled through by a single sample step
-of the hand; use 0.02 where thin boards matter.
+joint between samples; at full reach 0.05 rad moves the hand about 5 cm, so a sample step can
+jump over a 2 cm shelf board; use 0.02 rad where the hand moves near the boards.
 """
 from __future__ import annotations
 
@@ -567,7 +577,9 @@ class Workcell:
         environment, each other and the object.
 
         ``object_pose`` None hides the object.  ``holding`` maps arm -> grasp; those arms' hand
-        links (``<side>_hand_link`` and everything below it) may touch the object.
+        links (the wrist link, into which hand and gripper base are merged, and the two
+        fingers) may touch the object.  Any other contact with the object, including the
+        object against obstacles, is a collision.
         """
         if configs:
             self.set_configs(configs)

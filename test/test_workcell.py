@@ -271,10 +271,14 @@ def test_shelves_no_surface_shared_but_handoff_possible(shelves):
     assert any(can_grasp(shelves, "right", p, rng) for p in pts)
     assert not any(can_grasp(shelves, "left", p, rng) for p in pts)
     # a handoff pose in the air: left grasps from the top, right from the side
-    obj = np.array([0.6, 0.0, 1.1])
-    ql = shelves.ik("left", Pose.of(obj + [0, 0, 0.04], top_grasp()), rng)
-    qr = shelves.ik("right", Pose.of(obj - [0, 0, 0.03], side_grasp(np.pi / 2)), rng)
+    obj = Pose.of((0.6, 0.0, 1.1))
+    gl = Pose.of((0.0, 0.0, 0.04), top_grasp())  # gripper poses in the object frame
+    gr = Pose.of((0.0, 0.0, -0.03), side_grasp(np.pi / 2))
+    ql = shelves.ik("left", obj * gl, rng)
+    qr = shelves.ik("right", obj * gr, rng)
     assert ql is not None and qr is not None
+    assert shelves.state_valid({"left": ql, "right": qr}, obj, {"left": gl, "right": gr}), shelves.colliding_pairs()
+    shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
 
 
 def test_table_no_arm_reaches_start_and_goal(table):
