@@ -6,9 +6,14 @@
 #   * goal bin (yellow) at B's front-right:       reachable by b_right only;
 #   * the table in between ("other" surface): every arm reaches part of it.
 # The two right arms are on opposite corners: they share no reachable point (IK on a 0.1 m
-# grid at heights 1.1 and 1.3 m), so they can neither hand off nor share a surface.  Every other
-# pair can hand off in the air above the table; same-robot pairs and a_left/b_left also share
-# parts of the table top.  No single arm reaches both the start and the goal.
+# grid at heights 1.1 and 1.3 m), so they can neither hand off nor share a surface.  The same-
+# robot pairs and a_left/b_left hand off in the air and share parts of the table top.  The
+# cross pairs a_left/b_right and a_right/b_left reach a common region only near full stretch
+# (shoulders about 2.05 m apart): the SIGs list them (paper Fig. 11), but the preprocessing,
+# which keeps handoffs within 0.85 m of both shoulders, finds no handoff or shared stable pose
+# for them.  (Facing robots cannot have the right arms out of reach of each other AND the cross
+# pairs close: |A_R - B_R| <= |A_R - B_L| + |B_L - B_R|.)  The shortest route is therefore
+# a_right -> a_left -> b_left -> b_right.  No single arm reaches both the start and the goal.
 #
 # Units: metres, radians, kilograms.  Boxes: size = full extents [x, y, z], position = centre.
 # Robot base = pose of the URDF `base` link [x, y, z, yaw]; z = 0.93 puts the pedestal's foot
