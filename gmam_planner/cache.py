@@ -49,8 +49,10 @@ def _dist_version(name: str) -> str:
 def versions() -> dict[str, str]:
     """The versions that change what preprocessing produces (part of the cache key)."""
     from . import __version__
+    from .primitives import PREPROCESSING_VERSION
     return {
         "gmam_planner": __version__,
+        "preprocessing": str(PREPROCESSING_VERSION),
         "pybullet": _dist_version("pybullet"),
         "ompl": _dist_version("ompl"),
         "numpy": np.__version__,

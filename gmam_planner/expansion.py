@@ -784,11 +784,13 @@ class Expander:
                 m = max(1, int(math.ceil(EXTRACT_DISTANCE / (2 * CARTESIAN_STEP) - 1e-9)))
                 offsets += [offsets[-1] + back * EXTRACT_DISTANCE * i / m for i in range(1, m + 1)]
         out = [np.asarray(q0, float)]
-        for off in offsets:
+        for i, off in enumerate(offsets):
             target = Pose(start.position + off, start.orientation)
             q = self.wc.ik(arm, target, self.rng, seed_q=out[-1], restarts=0, tol_pos=0.001, tol_ang=0.01)
             if q is None or float(np.max(np.abs(q - out[-1]))) > MAX_CARTESIAN_JUMP:
-                out = None
+                # a lift whose horizontal pull-out fails falls back to the vertical lift (plus
+                # the part of the pull-out that worked); the roadmap takes it from there
+                out = out if kind == "lift" and i >= n else None
                 break
             out.append(q)
         self._cart_cache[key] = out

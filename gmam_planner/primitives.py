@@ -42,6 +42,11 @@ ARM_REACH = 1.22  # m, shoulder (lower_shoulder link) to grasp frame, Baxter (me
 HANDOFF_REACH = 0.85  # handoff positions at most this far from every holding shoulder
 HANDOFF_MIN_SHOULDER = 0.35  # ... and at least this far (keeps the object off the torso)
 HANDOFF_MIN_FRONT = 0.3  # ... and this far in front of every holding robot's base
+APPROACH_DISTANCE = 0.08  # m, a handoff grasp must be approachable / left straight along its axis
+APPROACH_STEP = 0.01  # m, IK spacing along that line
+MAX_APPROACH_JUMP = 0.3  # rad, largest joint change between two IK solutions along it
+# Bump when what preprocessing computes changes for the same cell (part of the cache key).
+PREPROCESSING_VERSION = 2
 
 Progress = Callable[[int, int], None]
 
@@ -338,10 +343,39 @@ def find_handoff(ctx: _Context, u: ArmSet, v: ArmSet, rng: np.random.Generator,
     full = dict(ctx.home)
     full.update(configs)
     ok = ctx.wc.state_valid(full, pose, holding)
+    # every arm must be able to approach (and leave) its grasp straight along the approach
+    # axis while the others hold the object, as the online search moves it (expansion.py)
+    for arm in (u + v) if ok else ():
+        others = {a: q for a, q in full.items() if a != arm}
+        held = {a: g for a, g in holding.items() if a != arm}
+        if not approach_line_valid(ctx, arm, configs[arm], others, pose, held, rng):
+            ok = False
+            break
     ctx.wc.set_configs(ctx.home)
     if not ok:
         return None
     return Handoff(0, (u, v), pose, tuple(chosen[a] for a in u), tuple(chosen[a] for a in v))
+
+
+def approach_line_valid(ctx: _Context, arm: str, q: np.ndarray, others: dict[str, np.ndarray], pose: Pose,
+                        held: dict[str, Pose], rng: np.random.Generator) -> bool:
+    """``arm`` backs off its grasp configuration ``q`` along the approach axis by
+    APPROACH_DISTANCE with IK every APPROACH_STEP (no joint jumps), every sample collision-free
+    with the object at ``pose`` held by ``held`` (the hand may not touch it off the grasp)."""
+    wc = ctx.wc
+    start = wc.fk(arm, q)
+    back = -start.matrix()[:3, 2]
+    n = max(1, int(math.ceil(APPROACH_DISTANCE / APPROACH_STEP - 1e-9)))
+    prev = np.asarray(q, float)
+    for i in range(1, n + 1):
+        target = Pose(start.position + back * APPROACH_DISTANCE * i / n, start.orientation)
+        qi = wc.ik(arm, target, rng, seed_q=prev, restarts=0, tol_pos=0.001, tol_ang=0.01)
+        if qi is None or float(np.max(np.abs(qi - prev))) > MAX_APPROACH_JUMP:
+            return False
+        if not wc.state_valid({**others, arm: qi}, pose, held or None):
+            return False
+        prev = qi
+    return True
 
 
 def sig_h_edges(cell: Cell) -> list[SigEdge]:
@@ -513,7 +547,7 @@ def home_configs(wc) -> dict[str, np.ndarray]:
 
 
 __all__ = [
-    "ARM_REACH", "GRIPPER_OPENING", "SigReport", "arm_sets", "check_sigs", "find_handoff",
+    "ARM_REACH", "GRIPPER_OPENING", "PREPROCESSING_VERSION", "approach_line_valid", "gripper_opening", "SigReport", "arm_sets", "check_sigs", "find_handoff",
     "generate_handoffs", "generate_handoffs_for_edge", "generate_stable_poses", "grasp_family",
     "home_configs", "make_context", "sample_handoff_pose", "sample_surface_pose", "set_can_grasp",
     "set_grasp_combinations", "sig_h_edges", "sig_s_edges", "solve_grasps",
