@@ -677,13 +677,15 @@ class Workcell:
 
     def render_frame(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
                      width: int = 960, height: int = 720, camera: dict | None = None) -> np.ndarray:
-        """RGB image (height, width, 3) uint8 with TinyRenderer.  ``camera``: dict with
-        ``target`` [x,y,z], ``distance``, ``yaw``, ``pitch`` (degrees), optional ``fov``."""
+        """RGB image (height, width, 3) uint8 with TinyRenderer (no display needed).
+
+        ``configs`` are set first (other arms keep theirs); ``object_pose`` None hides the
+        object.  ``camera``: dict overriding :meth:`default_camera` (``target`` [x,y,z],
+        ``distance`` m, ``yaw``, ``pitch`` degrees, optional ``fov`` degrees)."""
         pb = self._pb
         if configs:
             self.set_configs(configs)
-        if object_pose is not None:
-            self.set_object_pose(object_pose)
+        self.set_object_pose(object_pose)  # None: no object, as in state_valid
         cam = self.default_camera()
         cam.update(camera or {})
         view = pb.computeViewMatrixFromYawPitchRoll(cam["target"], cam["distance"], cam["yaw"], cam["pitch"], 0.0, 2)
@@ -693,7 +695,10 @@ class Workcell:
         rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))
         return np.ascontiguousarray(rgba[:, :, :3])
 
-    render_frames = render_frame  # alias
+    def render_frames(self, states, width: int = 480, height: int = 360,
+                      camera: dict | None = None) -> list[np.ndarray]:
+        """One RGB array per ``(configs, object_pose)`` in ``states`` (for GIFs)."""
+        return [self.render_frame(cfg, pose, width, height, camera) for cfg, pose in states]
 
     def render(self, path: str | os.PathLike, configs: dict[str, np.ndarray] | None = None,
                object_pose: Pose | None = None, width: int = 960, height: int = 720,

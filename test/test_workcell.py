@@ -256,6 +256,11 @@ def test_render_png(shelves, tmp_path):
     assert img.size == (160, 120)
     rgb = shelves.render_frame(width=64, height=48)
     assert rgb.shape == (48, 64, 3) and rgb.dtype == np.uint8 and rgb.std() > 5
+    frames = shelves.render_frames([(None, None), ({"left": shelves.home("left")}, Pose.of((0.6, 0.0, 1.1)))],
+                                   width=32, height=24)
+    assert len(frames) == 2 and frames[1].shape == (24, 32, 3)
+    assert shelves.object_pose is not None
+    shelves.set_object_pose(None)
 
 
 # ---- the cell designs ------------------------------------------------------------------
