@@ -115,9 +115,15 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
         start = 0
         if points and np.allclose(points[-1], dense[0], atol=1e-9):
             start = 1  # shared boundary point
-            if holders[-1] != label:
-                # the boundary point belongs to both; record the new holder from here on
+            prev = set(filter(None, holders[-1].split("+")))
+            if holders[-1] != label and prev <= set(seg.holding):
+                # a grasp: the boundary point belongs to both; record the new holder from here on
                 holders[-1] = label
+            # a release keeps the boundary point held (the arms let go after it); where the
+            # object comes to rest there, it takes the resting pose (carried FK agrees to IK
+            # tolerance) so the object never moves while nobody holds it
+            if carrier is None and seg.object_pose is not None:
+                poses[-1] = seg.object_pose.as_list()
         for i in range(start, len(dense)):
             if i > 0:
                 t += float(durations[i - 1])
