@@ -10,8 +10,9 @@ Frames and conventions
 * Grasp frame ("the gripper pose" everywhere in gmam_planner): the URDF ``<side>_gripper`` link
   translated by :data:`GRASP_OFFSET_Z` (-0.015 m) along its z axis, i.e. the centre between the
   two fingertip paddles.  z = approach direction (out of the palm), y = finger closing
-  direction, x = z cross y.  With the fingers fully open the paddles' inner faces are 0.0577 m
-  apart.
+  direction, x = z cross y.  With the fingers fully open the free width between the
+  tips is 0.0577 m on the left gripper (flat paddle tips) and about 0.046 m on the right one
+  (the URDF gives it half-round tips, cylinders of radius 8 mm).
 * The fingers are kept fully open; they are part of the arm for collision checking.
 * Quaternions are xyzw, positions in metres, joint values in radians.
 
