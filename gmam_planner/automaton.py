@@ -140,10 +140,13 @@ def _build(arms: tuple[str, ...], k: int, sets: list[ArmSet], sig_s: Iterable[Si
         edges.append(Edge(h, h, "handoff_regrasp", v))
         edges.append(Edge(h, h, "handoff_regrasp", u))
     # Lines 15-18: handoffs sharing a k-arm set; the shared set carries the object between them.
-    for (a, au, av), (b, bu, bv) in combinations(handoffs, 2):
-        shared = {au, av} & {bu, bv}
-        for s in sorted(shared, key=lambda x: index[x]):
-            edges.append(Edge(a, b, "handoff_handoff", s))
+    # Grouping handoffs by set visits only the sharing pairs (two handoffs share at most one set).
+    by_set: dict[ArmSet, list[int]] = {}
+    for h, u, v in handoffs:
+        by_set.setdefault(u, []).append(h)
+        by_set.setdefault(v, []).append(h)
+    shared_pairs = sorted((a, b, s) for s, hs in by_set.items() for a, b in combinations(hs, 2))
+    edges.extend(Edge(a, b, "handoff_handoff", s) for a, b, s in shared_pairs)
     return Automaton(arms, k, states, edges, exhaustive)
 
 

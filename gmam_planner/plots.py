@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from math import comb
 from pathlib import Path
 
 import matplotlib
@@ -9,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .automaton import STABLE, Automaton, build_automaton, build_exhaustive, generic_arms, mode_count  # noqa: E402
+from .automaton import STABLE, Automaton, closed_form_counts, mode_count  # noqa: E402
 
 _EDGE_STYLE = {
     "move": dict(color="tab:blue", style="dashed"),
@@ -26,10 +27,19 @@ def plot_automaton(automaton: Automaton, path: str | Path) -> None:
         a = 2 * math.pi * j / max(1, len(stable)) + math.pi / 2
         pos[i] = (math.cos(a), math.sin(a))
     set_index = {automaton.states[i].arm_sets[0]: i for i in stable}
-    for i, s in enumerate(automaton.states):
-        if s.kind != STABLE:
-            (x1, y1), (x2, y2) = (pos[set_index[a]] for a in s.arm_sets)
-            pos[i] = (0.55 * (x1 + x2) / 2, 0.55 * (y1 + y2) / 2)
+    # Handoffs on an inner circle, ordered by the direction of their two stable states, so no
+    # two of them overlap (two opposite pairs would share the centre otherwise).
+    handoffs = [i for i, s in enumerate(automaton.states) if s.kind != STABLE]
+
+    taken: list[float] = []
+    for i in handoffs:
+        (x1, y1), (x2, y2) = (pos[set_index[a]] for a in automaton.states[i].arm_sets)
+        sx, sy = x1 + x2, y1 + y2
+        angle = math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else math.atan2(y1, x1) + math.pi / 2
+        while any(abs(math.remainder(angle - t, 2 * math.pi)) < 0.35 for t in taken):
+            angle += 0.35
+        taken.append(angle)
+        pos[i] = (0.5 * math.cos(angle), 0.5 * math.sin(angle))
     fig, ax = plt.subplots(figsize=(8, 8))
     for e in automaton.edges:
         if e.source == e.target:
@@ -45,10 +55,10 @@ def plot_automaton(automaton: Automaton, path: str | Path) -> None:
         ax.annotate(s.name, (x, y), ha="center", va="center", fontsize=8 if big else 6, zorder=3)
     summary = automaton.summary()
     states, modes = mode_count(summary)
-    ax.set_title(f"G_MAM: {len(automaton.arms)} arms, k={automaton.k} - {states} states, {modes} modes "
+    ax.set_title(f"G_MAM: {len(automaton.arms)} arms, k={automaton.k}: {states} states, {modes} modes "
                  f"(+{summary['edges']['handoff_regrasp']} handoff regrasps)\n"
-                 "dashed: move (SIG_s), solid: handoff transfer, dotted: handoff-handoff; "
-                 "each stable state has regrasp+transfer self-edges")
+                 "dashed: move (SIG_s)   solid: handoff transfer   dotted: handoff-handoff\n"
+                 "(each stable state also has regrasp and transfer self-edges)", fontsize=10)
     ax.set_aspect("equal")
     ax.axis("off")
     fig.tight_layout()
@@ -56,11 +66,17 @@ def plot_automaton(automaton: Automaton, path: str | Path) -> None:
     plt.close(fig)
 
 
+def _modes(h: int) -> int:
+    counts = closed_form_counts(h)
+    return sum(mode_count(counts))
+
+
 def fig7_counts(max_n: int = 8, ks: tuple[int, ...] = (1, 2, 3)) -> dict:
-    """Mode counts (states + edges, paper convention) of the reduced and exhaustive graphs."""
-    exhaustive = {n: sum(mode_count(build_exhaustive(generic_arms(n)).summary())) for n in range(1, max_n + 1)}
-    reduced = {k: {n: sum(mode_count(build_automaton(generic_arms(n), k).summary()))
-                   for n in range(k, max_n + 1)} for k in ks}
+    """Mode counts (states + edges, paper convention) of the reduced (complete SIGs, the upper
+    bound) and exhaustive graphs, from the closed forms that test_automaton checks against
+    the constructed graphs."""
+    exhaustive = {n: _modes(2 ** n - 1) for n in range(1, max_n + 1)}
+    reduced = {k: {n: _modes(comb(n, k)) for n in range(k, max_n + 1)} for k in ks}
     return {"exhaustive": exhaustive, "reduced": reduced}
 
 

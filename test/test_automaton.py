@@ -99,3 +99,13 @@ def test_networkx_view_matches_lists():
 def test_invalid_k_rejected():
     with pytest.raises(ValueError):
         build_automaton(generic_arms(3), 4)
+
+
+def test_fig7_counts_agree_with_constructed_graphs():
+    from gmam_planner.plots import fig7_counts
+    counts = fig7_counts(max_n=4)
+    for n in range(1, 5):
+        assert counts["exhaustive"][n] == sum(mode_count(build_exhaustive(generic_arms(n)).summary()))
+        for k in (1, 2, 3):
+            if k <= n:
+                assert counts["reduced"][k][n] == sum(mode_count(build_automaton(generic_arms(n), k).summary()))
