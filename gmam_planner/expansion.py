@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import zlib
 from collections import Counter
 import time
 from dataclasses import dataclass, field
@@ -179,7 +180,8 @@ class Expander:
     def __init__(self, cell: Cell, workcell, automaton: Automaton, artifacts: Artifacts, query: Query,
                  rng: np.random.Generator, deadline: Deadline, per_edge: int = 2,
                  resolution: float = RESOLUTION, ik_restarts: int = 4,
-                 graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100):
+                 graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100,
+                 shared: dict | None = None):
         self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
@@ -198,9 +200,19 @@ class Expander:
         self._shoulders = make_context(workcell, cell, list(artifacts.grasps)).shoulders
         self.nodes: dict[tuple, Node] = {}
         self._serial = itertools.count()
+        # Task-invariant results (IK at precomputed stable poses and handoffs, Cartesian
+        # approach/retreat/lift lines, handoff poses) live in ``shared``, which a Planner keeps
+        # across queries; they are computed with a generator seeded by their key, never with
+        # the query's, so a result is the same whether it is cached or not (determinism by
+        # seed does not depend on which queries came before).  The query's start and goal
+        # poses stay in the per-query caches.
+        shared = {} if shared is None else shared
+        self.shared = shared
+        self._ik_shared: dict[tuple, np.ndarray | None] = shared.setdefault("ik", {})
         self._ik_cache: dict[tuple, np.ndarray | None] = {}
-        self._cart_cache: dict[tuple, list[np.ndarray] | None] = {}
-        self._handoff_pose_cache: dict[tuple, Pose] = {}
+        self._cart_cache: dict[tuple, list[np.ndarray] | None] = shared.setdefault("cartesian", {})
+        self._handoff_pose_cache: dict[tuple, Pose] = shared.setdefault("handoff_pose", {})
+        self._grasp_shared: dict[tuple, list[tuple[int, np.ndarray]]] = shared.setdefault("grasp_confs", {})
         self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
         self.goal_keys: set[PoseKey] = {GOAL_POSE}
         for sp in artifacts.stable_poses:
@@ -257,12 +269,19 @@ class Expander:
         """Cached IK: ``arm``'s grasp frame at ``grasp`` on the object at ``pose_key``, valid
         against the static scene and the object (hand contacts allowed)."""
         key = (arm, pose_key, grasp)
-        if key in self._ik_cache:
-            return self._ik_cache[key]
+        invariant = pose_key not in (START_POSE, GOAL_POSE)
+        cache = self._ik_shared if invariant else self._ik_cache
+        if key in cache:
+            return cache[key]
         self.deadline.check()
         pose = self.pose_of(pose_key)
         target = pose * self.grasp_pose[grasp]
-        q = self.wc.ik(arm, target, self.rng, seed_q=seed_q, restarts=self.ik_restarts)
+        if invariant:  # the same answer in every query: home seed, key-seeded restarts
+            rng = np.random.default_rng(zlib.crc32(repr((arm, pose_key, grasp)).encode()))
+            seed_q = self.home[arm]
+        else:
+            rng = self.rng
+        q = self.wc.ik(arm, target, rng, seed_q=seed_q, restarts=self.ik_restarts)
         if q is not None:
             configs = {a: self.home[a] for a in self.arms}
             holding = {arm: self.grasp_pose[grasp]}
@@ -272,15 +291,16 @@ class Expander:
             configs[arm] = q
             if not self.wc.state_valid(configs, pose, holding):
                 q = None
-        self._ik_cache[key] = q
+        cache[key] = q
         return q
 
     def grasp_confs(self, arm: str, pose_key: PoseKey) -> list[tuple[int, np.ndarray]]:
         """(grasp index, q) for ``arm`` at a pose: precomputed ones for stable poses and
         handoffs, the grasp family by IK online for the query's start and goal poses."""
         key = (arm, pose_key)
-        if key in self._grasp_confs:
-            return self._grasp_confs[key]
+        cache = self._grasp_confs if pose_key in (START_POSE, GOAL_POSE) else self._grasp_shared
+        if key in cache:
+            return cache[key]
         out: list[tuple[int, np.ndarray]] = []
         if pose_key[0] == "stable":
             out = [(ag.grasp, np.asarray(ag.q, float)) for ag in self.stable[pose_key[1]].grasps.get(arm, [])]
@@ -296,7 +316,7 @@ class Expander:
                 out = self._family_ik(arm, pose_key, {carrier: (gc, qc)}, exclude={gc})
         else:
             out = self._family_ik(arm, pose_key, None)
-        self._grasp_confs[key] = out
+        cache[key] = out
         return out
 
     def _family_ik(self, arm: str, pose_key: PoseKey, others, exclude=frozenset(),
@@ -345,6 +365,42 @@ class Expander:
     def reachable_sets(self, pose_key: PoseKey) -> list[ArmSet]:
         """Stable states' arm sets with at least one grasp for every arm at the pose."""
         return [s.arm_sets[0] for s in self.aut.stable_states if self.set_grasp_options(s.arm_sets[0], pose_key)]
+
+    def precompute(self, progress=None) -> None:
+        """Fill the task-invariant caches (see ``shared``): every arm's held-grasp IK at every
+        precomputed stable pose, every receiving arm's grasp family at every handoff pose a
+        carrier grasp gives, and the Cartesian retreat / lift lines of all those grasp
+        configurations.  Independent of any query (the query's poses are not touched)."""
+        jobs: list[tuple[str, object]] = []
+        for i in sorted(self.stable):
+            for arm in self.arms:
+                jobs.append(("stable", (arm, i)))
+        for h in sorted(self.handoffs.values(), key=lambda h: h.index):
+            members = [ag.arm for ag in (*h.first, *h.second)]
+            for carrier in members:
+                for gc in sorted(self.grasp_pose):
+                    jobs.append(("handoff", (h, carrier, gc, [a for a in members if a != carrier])))
+        for n, (kind, job) in enumerate(jobs):
+            if kind == "stable":
+                arm, i = job
+                pk = ("stable", i)
+                pose = self.stable[i].pose
+                for g in sorted(self.grasp_pose):
+                    if np.linalg.norm((pose * self.grasp_pose[g]).position - self._shoulders[arm]) > ARM_REACH:
+                        continue
+                    q = self.held_conf(arm, pk, g, self.home[arm])
+                    if q is not None:
+                        self._cartesian(arm, q, "retreat", None)
+                        self._cartesian(arm, q, "lift", self.grasp_pose[g])
+            else:
+                h, carrier, gc, receivers = job
+                pk = ("handoff", h.index, carrier, gc)
+                for arm in receivers:
+                    for _, q in self.grasp_confs(arm, pk):
+                        self._cartesian(arm, q, "retreat", None)
+                self._cartesian(carrier, self._handoff_q(h, carrier), "retreat", None)
+            if progress is not None:
+                progress(n + 1, len(jobs))
 
     # ---- nodes ---------------------------------------------------------------------------
 

@@ -89,6 +89,28 @@ class Planner:
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in cell.arms}
         # Random-MMP explores the full set of transitions: complete SIGs, no pruning.
         self.full_automaton = build_automaton(cell.arms, cell.k, None, None)
+        # task-invariant online results shared by every query (see Expander)
+        self.shared: dict = {}
+
+    def warm_up(self, progress=None) -> float:
+        """Precompute the task-invariant online work (IK of held grasps at stable poses and of
+        receiving grasps at handoff poses, Cartesian approach/retreat/lift lines) into
+        :attr:`shared`, so queries do not pay for it; returns the seconds it took.  Optional:
+        without it the same results are computed lazily (and kept) by the first queries."""
+        import time
+        t0 = time.monotonic()
+        sp = self.artifacts.stable_poses[0].pose if self.artifacts.stable_poses else None
+        if sp is None:
+            return 0.0
+        rng = np.random.default_rng(0)  # unused by task-invariant work (key-seeded)
+        ex = Expander(self.cell, self.wc, self.automaton, self.artifacts, Query(sp, sp), rng, Deadline(1e9),
+                      per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
+                      graphs=self.graphs, shared=self.shared)
+        try:
+            ex.precompute(progress)
+        finally:
+            self.wc.set_configs(self.home)
+        return time.monotonic() - t0
 
     # ---- validation ----------------------------------------------------------------------
 
@@ -198,7 +220,7 @@ class Planner:
         automaton = self.automaton if method == "gmam" else self.full_automaton
         ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
-                      graphs=self.graphs)
+                      graphs=self.graphs, shared=self.shared)
         start_sets = ex.reachable_sets(START_POSE)
         if not start_sets:
             return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "
