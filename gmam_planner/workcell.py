@@ -42,6 +42,7 @@ jump over a 2 cm shelf board; use 0.02 rad where the hand moves near the boards.
 """
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
 import os
@@ -77,6 +78,20 @@ _HOME_CANDIDATES_LEFT = (
     (-1.0, -2.07, 3.0, 2.55, 0.0, 0.01, 0.0),  # Rethink's "tucked" pose
     (0.8, -1.2, 0.0, 2.0, 0.0, 0.8, 0.0),      # swung out to the side
 )
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C-level writes to stdout (pybullet's URDF loader chatter) for the block."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 class WorkcellError(RuntimeError):
@@ -213,9 +228,10 @@ class Workcell:
         self._lost_checks = lost
         for robot in cell.robots:
             x, y, z, yaw = robot.base
-            body = pb.loadURDF(str(self._share / BAXTER_URDF), [x, y, z], yaw_quat(yaw).tolist(),
-                               useFixedBase=True,
-                               flags=pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_MERGE_FIXED_LINKS)
+            with _quiet_stdout():  # Bullet prints every merged link to fd 1
+                body = pb.loadURDF(str(self._share / BAXTER_URDF), [x, y, z], yaw_quat(yaw).tolist(),
+                                   useFixedBase=True,
+                                   flags=pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_MERGE_FIXED_LINKS)
             self._robot_bodies[robot.name] = body
             link_index = {pb.getJointInfo(body, j)[12].decode(): j for j in range(pb.getNumJoints(body))}
             link_index[pb.getBodyInfo(body)[0].decode()] = -1
