@@ -8,7 +8,7 @@
 #
 # Units: metres, radians, kilograms.  Boxes: size = full extents [x, y, z], position = centre.
 # Robot base = pose of the URDF `base` link [x, y, z, yaw]; z = 0.93 puts the pedestal's foot
-# on the floor (z = 0).  See docs/cell_parameters.md for every parameter.
+# on the floor (z = 0).  README.md documents every parameter.
 /**:
   ros__parameters:
     cell:
