@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+from .cache import atomic_write as cache_atomic_write
 from .params import ParameterError
 
 METHODS = ("gmam", "random_mmp")
@@ -450,20 +451,8 @@ def run_bench(config: BenchConfig, write: bool = True) -> dict:
 # ---- outputs ---------------------------------------------------------------------------------
 
 def atomic_write(path: Path, data: bytes | str) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    payload = data.encode() if isinstance(data, str) else data
+    cache_atomic_write(Path(path), lambda f: f.write(payload))
 
 
 def write_outputs(doc: dict, out: Path) -> list[Path]:
