@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     if not result["success"]:
         return 1
     gif = out / f"{cell.name}_demo.gif"
-    render = subprocess.run(gmam + ["replay", result["bag_path"], "--params", args.params, "--render", str(gif)],
+    render = subprocess.run(gmam + ["replay", result["bag_path"], "--params", args.params, "--render", str(gif), "--fps", "5"],
                             capture_output=True, text=True)
     if render.returncode != 0:
         print(f"demo: rendering failed: {render.stderr[-2000:]}", file=sys.stderr)
