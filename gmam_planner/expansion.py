@@ -197,6 +197,7 @@ class Expander:
         self._handoffs_of: dict[frozenset, list[Handoff]] = {}
         for h in artifacts.handoffs:
             self._handoffs_of.setdefault(frozenset(h.sets), []).append(h)
+        self._approach_axis = {g: p.matrix()[:3, 2] for g, p in self.grasp_pose.items()}
         self._shoulders = make_context(workcell, cell, list(artifacts.grasps)).shoulders
         self.nodes: dict[tuple, Node] = {}
         self._serial = itertools.count()
@@ -320,12 +321,18 @@ class Expander:
         return out
 
     def _family_ik(self, arm: str, pose_key: PoseKey, others, exclude=frozenset(),
-                   limit: int | None = None) -> list[tuple[int, np.ndarray]]:
-        """IK over the whole grasp family (reachable grasps only), at most ``limit`` found."""
+                   limit: int | None = None, order: Sequence[int] | None = None) -> list[tuple[int, np.ndarray]]:
+        """IK over the grasp family (reachable grasps only), in ``order`` (default: by index),
+        at most ``limit`` found.  A grasp approaching along (nearly) the same direction as a
+        grasp another arm holds (``others``) is skipped: both hands would occupy the same
+        side of the object."""
         pose = self.pose_of(pose_key)
+        held_axes = [self.grasp_pose[g].matrix()[:3, 2] for g, _ in (others or {}).values()]
         out = []
-        for g in sorted(self.grasp_pose):
+        for g in (sorted(self.grasp_pose) if order is None else order):
             if g in exclude:
+                continue
+            if held_axes and any(float(ax @ self._approach_axis[g]) > 0.5 for ax in held_axes):
                 continue
             target = pose * self.grasp_pose[g]
             if np.linalg.norm(target.position - self._shoulders[arm]) > ARM_REACH:
@@ -348,7 +355,33 @@ class Expander:
                 if g == grasp:
                     return q
             return None
+        pose = self.pose_of(pose_key)
+        if np.linalg.norm((pose * self.grasp_pose[grasp]).position - self._shoulders[arm]) > ARM_REACH:
+            return None  # out of reach: no IK
         return self._ik(arm, pose_key, grasp, seed_q)
+
+    def sample_grasp_option(self, arm_set: ArmSet, pose_key: PoseKey) -> dict[str, tuple[int, np.ndarray]] | None:
+        """One grasp configuration per arm of ``arm_set`` at ``pose_key``, uniformly at random
+        among the feasible ones.  For one receiving arm at a handoff pose whose grasps are not
+        precomputed: the family in a random order (the query's generator), IK until the first
+        feasible grasp (the first feasible of a uniform permutation is uniform over the
+        feasible ones), instead of IK over the whole family.  The permutation is drawn every
+        time, so the generator's use does not depend on what is cached."""
+        if len(arm_set) == 1 and pose_key[0] == "handoff":
+            (arm,) = arm_set
+            _, i, carrier, gc = pose_key
+            h = self.handoffs[i]
+            if arm != carrier and not (gc == self._handoff_grasp_of(h, carrier)
+                                       and any(ag.arm == arm for ag in (*h.first, *h.second))):
+                grasps = sorted(self.grasp_pose)
+                order = [grasps[j] for j in self.rng.permutation(len(grasps))]
+                found = self._family_ik(arm, pose_key, {carrier: (gc, self._handoff_q(h, carrier))},
+                                        exclude={gc}, limit=1, order=order)
+                return {arm: found[0]} if found else None
+        options = self.set_grasp_options(arm_set, pose_key)
+        if not options:
+            return None
+        return options[int(self.rng.integers(len(options)))]
 
     def set_grasp_options(self, arm_set: ArmSet, pose_key: PoseKey) -> list[dict[str, tuple[int, np.ndarray]]]:
         """Every combination of one grasp configuration per arm of ``arm_set`` at a pose."""
@@ -613,10 +646,9 @@ class Expander:
         for a, t in c.targets.items():
             if a == "__grasp__":
                 _, arm_set, pk = t
-                options = self.set_grasp_options(arm_set, pk)
-                if not options:
+                combo = self.sample_grasp_option(arm_set, pk)
+                if combo is None:
                     return None
-                combo = options[int(self.rng.integers(len(options)))]
                 for b, (g, q) in combo.items():
                     configs[b] = q
                     c.holding[b] = g
@@ -679,6 +711,7 @@ class Expander:
         and the moving arm's hand may touch it only at the configurations in ``contact_at``.
         """
         wc, deadline, res = self.wc, self.deadline, self.resolution
+        carry_inv = carry.inverse() if carry is not None else None
 
         def edge_valid(qa: np.ndarray, qb: np.ndarray) -> bool:
             qa, qb = np.asarray(qa, float), np.asarray(qb, float)
@@ -689,7 +722,7 @@ class Expander:
                 q = qa + (qb - qa) * (i / steps)
                 holding = dict(still_holding)
                 if carry is not None:
-                    pose = wc.object_pose_from_grasp(arm, q, carry)
+                    pose = wc.fk(arm, q) * carry_inv  # = object_pose_from_grasp(arm, q, carry)
                     holding[arm] = carry
                 else:
                     pose = object_pose
