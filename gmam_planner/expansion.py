@@ -162,6 +162,10 @@ def _qkey(q: np.ndarray) -> bytes:
     return np.round(np.asarray(q, dtype=float), 6).tobytes()
 
 
+def _pkey(p: Pose) -> bytes:
+    return np.round(np.concatenate([p.position, p.orientation]).astype(float), 6).tobytes()
+
+
 def _vdc_order(n: int) -> list[int]:
     """1..n, coarse to fine (n first), so collisions show up early."""
     order, seen, step = [n], {n}, n
@@ -215,6 +219,9 @@ class Expander:
         self._handoff_pose_cache: dict[tuple, Pose] = shared.setdefault("handoff_pose", {})
         self._grasp_shared: dict[tuple, list[tuple[int, np.ndarray]]] = shared.setdefault("grasp_confs", {})
         self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
+        # one arm's motion (Find_Path's unit) by its whole geometry: see find_path's run()
+        self._motion_cache: dict[tuple, tuple] = shared.setdefault("motion", {})
+        self.motion_cache_hits = 0
         self.goal_keys: set[PoseKey] = {GOAL_POSE}
         for sp in artifacts.stable_poses:
             if self._matches_goal(sp.pose):
@@ -277,12 +284,19 @@ class Expander:
         self.deadline.check()
         pose = self.pose_of(pose_key)
         target = pose * self.grasp_pose[grasp]
-        if invariant:  # the same answer in every query: home seed, key-seeded restarts
+        restarts = self.ik_restarts
+        if invariant:
+            # the same answer in every query: seeded by a precomputed configuration of the arm
+            # near that pose (its handoff configuration, a precomputed grasp at that stable
+            # pose, else home) and one key-seeded random restart (measured on shelves: 84 % of
+            # the solutions of four restarts at 43 % of the time; most failing IK is out of
+            # reach and four restarts spent most of the search time on it)
             rng = np.random.default_rng(zlib.crc32(repr((arm, pose_key, grasp)).encode()))
-            seed_q = self.home[arm]
+            seed_q = self._near_seed(arm, pose_key)
+            restarts = min(1, restarts)
         else:
             rng = self.rng
-        q = self.wc.ik(arm, target, rng, seed_q=seed_q, restarts=self.ik_restarts)
+        q = self.wc.ik(arm, target, rng, seed_q=seed_q, restarts=restarts)
         if q is not None:
             configs = {a: self.home[a] for a in self.arms}
             holding = {arm: self.grasp_pose[grasp]}
@@ -294,6 +308,17 @@ class Expander:
                 q = None
         cache[key] = q
         return q
+
+    def _near_seed(self, arm: str, pose_key: PoseKey) -> np.ndarray:
+        if pose_key[0] == "handoff":
+            for ag in (*self.handoffs[pose_key[1]].first, *self.handoffs[pose_key[1]].second):
+                if ag.arm == arm:
+                    return np.asarray(ag.q, float)
+        elif pose_key[0] == "stable":
+            pre = self.stable[pose_key[1]].grasps.get(arm, [])
+            if pre:
+                return np.asarray(pre[0].q, float)
+        return self.home[arm]
 
     def grasp_confs(self, arm: str, pose_key: PoseKey) -> list[tuple[int, np.ndarray]]:
         """(grasp index, q) for ``arm`` at a pose: precomputed ones for stable poses and
@@ -773,27 +798,24 @@ class Expander:
             surface), the roadmap query, an optional suffix ("approach" a grasp, "lower")."""
             fixed = {a: current[a] for a in self.arms if a != arm}
             still = {a: self.grasp_pose[g] for a, g in holding.items() if a != arm}
-            ev = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at)
-            head = [current[arm]]
-            tail = [np.asarray(q_goal, float)]
-            if prefix is not None:
-                head = self._cartesian(arm, current[arm], prefix, carry)
-            if suffix is not None:
-                rev = self._cartesian(arm, np.asarray(q_goal, float), suffix, carry)
-                tail = rev[::-1] if rev is not None else None
-            if head is None or tail is None:
-                self.fail_reasons[f"{prefix if head is None else suffix} IK"] += 1
+            # The outcome is a deterministic function of this geometry (no generator is used
+            # by the Cartesian lines or the roadmap query), so it is memoised across queries.
+            key = (arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
+                   _pkey(carry) if carry is not None else None, _pkey(obj_pose) if carry is None else None,
+                   tuple((a, _qkey(fixed[a])) for a in sorted(fixed)),
+                   tuple((a, _pkey(still[a])) for a in sorted(still)),
+                   tuple((k, _pkey(g)) for k, g in contact_at))
+            memo = self._motion_cache.get(key)
+            if memo is None:
+                memo = self._single_motion(arm, current[arm], q_goal, fixed, obj_pose, still, carry, contact_at,
+                                           prefix, suffix)
+                self._motion_cache[key] = memo
+            else:
+                self.motion_cache_hits += 1
+            wps, why = memo
+            if wps is None:
+                self.fail_reasons[why] += 1
                 return False
-            for name, pieces in ((prefix, head), (suffix, tail)):
-                for qa, qb in zip(pieces[:-1], pieces[1:]):
-                    if not ev(qa, qb):
-                        self.fail_reasons[f"{name} collision"] += 1
-                        return False
-            mid = self.graphs[arm].path(head[-1], tail[0], ev, connect_k=self.connect_k, max_replans=self.max_replans)
-            if mid is None:
-                self.fail_reasons["roadmap" + (" carrying" if carry is not None else "")] += 1
-                return False
-            wps = list(head) + list(mid[1:]) + list(tail[1:])
             cols = []
             for q in wps:
                 full = [current[a] if a != arm else q for a in self.arms]
@@ -843,6 +865,28 @@ class Expander:
             return self._fail()
         cost = sum(path_duration(s.positions, self.vmax_all) for s in segments)
         return Transition("", "", (), parent.state, child.state, segments, cost)
+
+    def _single_motion(self, arm, q_start, q_goal, fixed, obj_pose, still, carry, contact_at, prefix, suffix):
+        """(waypoints, None) of one arm's motion (Cartesian prefix, roadmap, Cartesian
+        suffix), or (None, failure reason)."""
+        ev = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at)
+        head = [q_start]
+        tail = [np.asarray(q_goal, float)]
+        if prefix is not None:
+            head = self._cartesian(arm, q_start, prefix, carry)
+        if suffix is not None:
+            rev = self._cartesian(arm, np.asarray(q_goal, float), suffix, carry)
+            tail = rev[::-1] if rev is not None else None
+        if head is None or tail is None:
+            return None, f"{prefix if head is None else suffix} IK"
+        for name, pieces in ((prefix, head), (suffix, tail)):
+            for qa, qb in zip(pieces[:-1], pieces[1:]):
+                if not ev(qa, qb):
+                    return None, f"{name} collision"
+        mid = self.graphs[arm].path(head[-1], tail[0], ev, connect_k=self.connect_k, max_replans=self.max_replans)
+        if mid is None:
+            return None, "roadmap" + (" carrying" if carry is not None else "")
+        return list(head) + list(mid[1:]) + list(tail[1:]), None
 
     def _cartesian(self, arm: str, q0: np.ndarray, kind: str, carry: Pose | None) -> list[np.ndarray] | None:
         """Joint waypoints of a short straight Cartesian motion starting at ``q0`` (cached):
