@@ -185,11 +185,12 @@ class Expander:
                  rng: np.random.Generator, deadline: Deadline, per_edge: int = 2,
                  resolution: float = RESOLUTION, ik_restarts: int = 4,
                  graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100,
-                 shared: dict | None = None):
+                 shared: dict | None = None, query_ik_restarts: int | None = None):
         self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
         self.max_replans = max_replans
+        self.query_ik_restarts = ik_restarts if query_ik_restarts is None else query_ik_restarts
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in self.arms}
         self.graphs = graphs if graphs is not None else {a: RoadmapGraph(artifacts.roadmaps[a]) for a in self.arms}
@@ -201,6 +202,12 @@ class Expander:
         self._handoffs_of: dict[frozenset, list[Handoff]] = {}
         for h in artifacts.handoffs:
             self._handoffs_of.setdefault(frozenset(h.sets), []).append(h)
+        self._grasp_seeds: dict[tuple[str, int], list[tuple[np.ndarray, np.ndarray]]] = {}
+        for sp in artifacts.stable_poses:
+            for a, ags in sp.grasps.items():
+                for ag in ags:
+                    self._grasp_seeds.setdefault((a, int(ag.grasp)), []).append(
+                        (np.asarray(sp.pose.position, float), np.asarray(ag.q, float)))
         self._approach_axis = {g: p.matrix()[:3, 2] for g, p in self.grasp_pose.items()}
         self._shoulders = make_context(workcell, cell, list(artifacts.grasps)).shoulders
         self.nodes: dict[tuple, Node] = {}
@@ -309,7 +316,16 @@ class Expander:
         cache[key] = q
         return q
 
-    def _near_seed(self, arm: str, pose_key: PoseKey) -> np.ndarray:
+    def _near_seed(self, arm: str, pose_key: PoseKey, grasp: int | None = None) -> np.ndarray:
+        """An IK seed for ``arm`` at a pose: for the query's poses, its precomputed
+        configuration for the same grasp at the nearest stable pose that has one; for a
+        handoff, the arm's configuration there; for a stable pose, a precomputed grasp of the
+        arm there; else home."""
+        if pose_key in (START_POSE, GOAL_POSE) and grasp is not None:
+            near = self._grasp_seeds.get((arm, grasp))
+            if near:
+                p = self.pose_of(pose_key).position
+                return min(near, key=lambda t: float(np.linalg.norm(t[0] - p)))[1]
         if pose_key[0] == "handoff":
             for ag in (*self.handoffs[pose_key[1]].first, *self.handoffs[pose_key[1]].second):
                 if ag.arm == arm:
@@ -342,6 +358,20 @@ class Expander:
                 out = self._family_ik(arm, pose_key, {carrier: (gc, qc)}, exclude={gc})
         else:
             out = self._family_ik(arm, pose_key, None)
+            if not out and self.query_ik_restarts > self.ik_restarts:
+                # nothing at the query's pose: try again with four times the cell's restart
+                # count before calling it unreachable (random seeds rarely converge at the
+                # edge of the workspace: at seed-3 query 4 of shelves, 8 restarts find the
+                # left arm's grasps about half of the time)
+                saved = self.ik_restarts
+                self.ik_restarts = 4 * self.query_ik_restarts
+                try:
+                    for g in self.grasp_pose:
+                        if self._ik_cache.get((arm, pose_key, g), 0) is None:
+                            del self._ik_cache[(arm, pose_key, g)]
+                    out = self._family_ik(arm, pose_key, None)
+                finally:
+                    self.ik_restarts = saved
         cache[key] = out
         return out
 
@@ -362,7 +392,7 @@ class Expander:
             target = pose * self.grasp_pose[g]
             if np.linalg.norm(target.position - self._shoulders[arm]) > ARM_REACH:
                 continue  # out of reach: skip the IK
-            q = self._ik(arm, pose_key, g, self.home[arm], others)
+            q = self._ik(arm, pose_key, g, self._near_seed(arm, pose_key, g), others)
             if q is not None:
                 out.append((g, q))
                 if limit is not None and len(out) >= limit:

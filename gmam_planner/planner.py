@@ -220,7 +220,8 @@ class Planner:
         automaton = self.automaton if method == "gmam" else self.full_automaton
         ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
-                      graphs=self.graphs, shared=self.shared)
+                      graphs=self.graphs, shared=self.shared,
+                      query_ik_restarts=self.cell.preprocessing.ik_restarts)
         start_sets = ex.reachable_sets(START_POSE)
         if not start_sets:
             return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "
