@@ -117,8 +117,6 @@ def check_plan(cell, wc, home, plan, start: Pose, goal: Pose, tolerance: float, 
     return problems
 
 
-@pytest.mark.xfail(reason="WIP: shelves end to end not solved yet (the receiving arm's approach at the handoff "
-                          "fails: 'retreat collision'/'retreat IK'); see the search report", strict=False)
 def test_gmam_solves_a_shelves_query(setup, gmam_result):
     cell, wc, artifacts, planner, queries = setup
     result, elapsed = gmam_result
@@ -136,8 +134,6 @@ def test_gmam_solves_a_shelves_query(setup, gmam_result):
         assert a.to_state == b.from_state and a.end_time == pytest.approx(b.start_time)
 
 
-@pytest.mark.xfail(reason="WIP: shelves end to end not solved yet (the receiving arm's approach at the handoff "
-                          "fails: 'retreat collision'/'retreat IK'); see the search report", strict=False)
 def test_same_seed_same_plan(setup, gmam_result):
     cell, wc, artifacts, planner, queries = setup
     first, _ = gmam_result
@@ -149,8 +145,6 @@ def test_same_seed_same_plan(setup, gmam_result):
     assert np.array_equal(again.plan.trajectory.positions, first.plan.trajectory.positions)
 
 
-@pytest.mark.xfail(reason="WIP: shelves end to end not solved yet (the receiving arm's approach at the handoff "
-                          "fails: 'retreat collision'/'retreat IK'); see the search report", strict=False)
 def test_random_mmp_solves_a_shelves_query(setup):
     cell, wc, artifacts, planner, queries = setup
     start, goal = queries[0]
