@@ -65,6 +65,7 @@ from .timing import MotionSegment, path_duration, workcell_vmax
 
 START, GOAL = "start", "goal"
 RESOLUTION = 0.05  # rad, online collision checking step (per joint)
+FINE_RESOLUTION = 0.01  # rad, collision checking step along the straight Cartesian motions
 ANGLE_TOLERANCE = 0.1  # rad, orientation tolerance of the goal test
 RETREAT_DISTANCE = 0.08  # m, grasps are approached / left along the approach axis over this
 LIFT_HEIGHT = 0.05  # m, objects are lifted off / lowered onto surfaces vertically over this
@@ -119,6 +120,7 @@ class Transition:
     segments: list[MotionSegment]
     cost: float  # seconds
     comment: str = ""
+    verified: bool = False  # re-checked at FINE_RESOLUTION (Expander.verify)
 
 
 @dataclass(eq=False)
@@ -229,6 +231,8 @@ class Expander:
         # one arm's motion (Find_Path's unit) by its whole geometry: see find_path's run()
         self._motion_cache: dict[tuple, tuple] = shared.setdefault("motion", {})
         self.motion_cache_hits = 0
+        self.fine_replans = 0
+        self._fine_mode = False
         self.goal_keys: set[PoseKey] = {GOAL_POSE}
         for sp in artifacts.stable_poses:
             if self._matches_goal(sp.pose):
@@ -758,14 +762,14 @@ class Expander:
 
     def _edge_checker(self, arm: str, fixed: dict[str, np.ndarray], object_pose: Pose | None,
                       still_holding: dict[str, Pose], carry: Pose | None,
-                      contact_at: list[tuple[bytes, Pose]]):
+                      contact_at: list[tuple[bytes, Pose]], resolution: float | None = None):
         """edge_valid(qa, qb) for ``arm`` moving with the other arms at ``fixed``.
 
         ``carry``: the moving arm's grasp when it carries the object (the object follows it);
         otherwise the object stays at ``object_pose`` held by ``still_holding`` (or resting),
         and the moving arm's hand may touch it only at the configurations in ``contact_at``.
         """
-        wc, deadline, res = self.wc, self.deadline, self.resolution
+        wc, deadline, res = self.wc, self.deadline, (self.resolution if resolution is None else resolution)
         carry_inv = carry.inverse() if carry is not None else None
 
         def edge_valid(qa: np.ndarray, qb: np.ndarray) -> bool:
@@ -791,6 +795,28 @@ class Expander:
             return True
 
         return edge_valid
+
+    def verify(self, node: Node) -> bool:
+        """Re-plan ``node``'s transition from its parent with the roadmap routes also checked
+        at FINE_RESOLUTION (the final plan checker's step; the search itself checks them at
+        ``resolution``, which can step over a grazing contact).  The search calls this for
+        the transitions of a plan it is about to return.  On success the node's transition
+        is replaced by the verified one (same motion unless a graze forced another route)
+        and True is returned; False means no fine-checked motion exists."""
+        old = node.transition
+        if old is None or getattr(old, "verified", False):
+            return True
+        self._fine_mode = True
+        try:
+            t = self.find_path(node.parent, node)
+        finally:
+            self._fine_mode = False
+        if t is None:
+            return False
+        t.kind, t.edge_type, t.arms, t.comment = old.kind, old.edge_type, old.arms, old.comment
+        t.verified = True
+        node.transition = t
+        return True
 
     def find_path(self, parent: Node, child: Node) -> Transition | None:
         """Plan the motion from ``parent`` to ``child`` arm by arm (see the module docstring).
@@ -830,7 +856,7 @@ class Expander:
             still = {a: self.grasp_pose[g] for a, g in holding.items() if a != arm}
             # The outcome is a deterministic function of this geometry (no generator is used
             # by the Cartesian lines or the roadmap query), so it is memoised across queries.
-            key = (arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
+            key = (self._fine_mode, arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
                    _pkey(carry) if carry is not None else None, _pkey(obj_pose) if carry is None else None,
                    tuple((a, _qkey(fixed[a])) for a in sorted(fixed)),
                    tuple((a, _pkey(still[a])) for a in sorted(still)),
@@ -909,11 +935,22 @@ class Expander:
             tail = rev[::-1] if rev is not None else None
         if head is None or tail is None:
             return None, f"{prefix if head is None else suffix} IK"
+        # the straight approach / retreat / lift lines move the hand close to the object and
+        # to the other hands (handoffs): checked at the final plan checker's 0.01 rad
+        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=FINE_RESOLUTION)
         for name, pieces in ((prefix, head), (suffix, tail)):
             for qa, qb in zip(pieces[:-1], pieces[1:]):
-                if not ev(qa, qb):
+                if not fine(qa, qb):
                     return None, f"{name} collision"
-        mid = self.graphs[arm].path(head[-1], tail[0], ev, connect_k=self.connect_k, max_replans=self.max_replans)
+        graph = self.graphs[arm]
+        mid = graph.path(head[-1], tail[0], ev, connect_k=self.connect_k, max_replans=self.max_replans)
+        if mid is not None and self._fine_mode and not all(fine(qa, qb) for qa, qb in zip(mid[:-1], mid[1:])):
+            # the route found at the coarse step grazes something between its samples (the
+            # final plans are re-checked at 0.01 rad): query again with edges accepted only
+            # when they pass both steps (coarse first: most invalid edges are rejected there)
+            self.fine_replans += 1
+            mid = graph.path(head[-1], tail[0], lambda qa, qb: ev(qa, qb) and fine(qa, qb),
+                             connect_k=self.connect_k, max_replans=self.max_replans)
         if mid is None:
             return None, "roadmap" + (" carrying" if carry is not None else "")
         return list(head) + list(mid[1:]) + list(tail[1:]), None

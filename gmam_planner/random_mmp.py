@@ -25,6 +25,8 @@ What differs (so that the comparison isolates the search, as in the paper's eval
   per mode.  Consequence: handoff states whose SIG_h edge is absent have no precomputed
   handoff poses, so those modes offer no transitions here.
 * The original's post-processing (shortcutting) is not applied, as for G_MAM.
+* As for G_MAM, the transitions of a path that reaches the goal are re-planned with their
+  roadmap routes checked at 0.01 rad (:meth:`Expander.verify`) before it is returned.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ import numpy as np
 
 from .expansion import GOAL, GOAL_POSE, Expander, Node, SearchTimeout
 from .plan import PlanStatistics
-from .search import EXHAUSTED, SUCCESS, TIMEOUT, SearchResult, build_plan
+from .search import EXHAUSTED, SUCCESS, TIMEOUT, SearchResult, build_plan, verify_chain
 
 
 class RandomMMP:
@@ -112,6 +114,22 @@ class RandomMMP:
                 tree.append(child)
                 in_tree.add(child.key)
                 if ex.is_goal(child):
+                    bad = verify_chain(ex, child)
+                    if bad is not None:
+                        # the motion into ``bad`` grazes something at 0.01 rad: drop it and its
+                        # subtree from the tree (they may be reached again later)
+                        sub, stack = [], [bad]
+                        while stack:
+                            m = stack.pop()
+                            sub.append(m)
+                            stack.extend(m.children)
+                        bad.parent.children.remove(bad)
+                        gone = {m.serial for m in sub}
+                        tree[:] = [m for m in tree if m.serial not in gone]
+                        for m in sub:
+                            in_tree.discard(m.key)
+                            m.children, m.parent, m.transition, m.cost = [], None, None, float("inf")
+                        continue
                     stats.search_time = time.monotonic() - t0
                     stats.expansions = self.iterations
                     stats.collision_checks = ex.wc.checks - checks0

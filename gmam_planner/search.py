@@ -160,6 +160,32 @@ def update_cost(o: Node) -> None:
         stack.extend(n.children)
 
 
+def _invalidate(node: Node) -> None:
+    """Detach ``node`` from its parent (its transition failed verification): it and its
+    subtree become unreached (cost inf) until a search step reaches them again."""
+    if node.parent is not None:
+        try:
+            node.parent.children.remove(node)
+        except ValueError:
+            pass
+    node.parent, node.transition = None, None
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        n.cost = math.inf
+        stack.extend(n.children)
+
+
+def verify_chain(ex: Expander, goal: Node) -> Node | None:
+    """Verify the transitions on the path to ``goal`` (Expander.verify, 0.01 rad); returns
+    the first node whose transition fails, else None (costs updated)."""
+    for node in trace(goal)[1:]:
+        if not ex.verify(node):
+            return node
+        update_cost(node)
+    return None
+
+
 class GmamSearch:
     """Algorithm 2 on one query.  ``max_expansions`` (optional) bounds the loop for tests."""
 
@@ -168,6 +194,9 @@ class GmamSearch:
     def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None):
         self.ex, self.h, self.max_expansions = expander, heuristic, max_expansions
         self.expansions = 0
+
+    def _verify(self, goal: Node) -> Node | None:
+        return verify_chain(self.ex, goal)
 
     def run(self) -> SearchResult:
         ex = self.ex
@@ -186,10 +215,20 @@ class GmamSearch:
             stats.collision_checks = ex.wc.checks - checks0
             return SearchResult(status, message, plan, stats)
 
+        in_open = {start.serial}
+        rejected: set[tuple[int, int]] = set()  # (parent, child) whose motion failed verification
+
         try:
-            while goal is None:
+            while True:
+                if goal is not None:
+                    bad = self._verify(goal)
+                    if bad is None:
+                        break
+                    rejected.add((bad.parent.serial, bad.serial))
+                    _invalidate(bad)
+                    goal = None
                 ex.deadline.check()
-                live = [n for n in open_set if n.serial not in exhausted]
+                live = [n for n in open_set if n.serial not in exhausted and not math.isinf(n.cost)]
                 if not live or (self.max_expansions is not None and self.expansions >= self.max_expansions):
                     return finish(EXHAUSTED, f"search space exhausted after {self.expansions} expansions "
                                              f"({len(open_set)} nodes): no plan over the precomputed poses and grasps")
@@ -198,14 +237,16 @@ class GmamSearch:
                 if not kids:
                     exhausted.add(u.serial)
                 for o, cand in kids:
+                    if (u.serial, o.serial) in rejected:
+                        continue
                     tr = ex.transition(u, o, cand)
                     if tr is None:
                         continue
                     if u.cost + tr.cost < o.cost:
-                        new = math.isinf(o.cost)
                         _reparent(o, u, tr)
                         o.h = self.h(o)  # priority (1 + o.expanded) * h(o) is formed at selection
-                        if new:
+                        if o.serial not in in_open:
+                            in_open.add(o.serial)
                             open_set.append(o)
                         if ex.is_goal(o):
                             goal = o
@@ -224,5 +265,5 @@ class GmamSearch:
                                    f"({self.expansions} expansions, {len(open_set)} nodes)")
 
 
-__all__ = ["AutomatonHeuristic", "EXHAUSTED", "GmamSearch", "SUCCESS", "SearchResult", "TIMEOUT", "build_plan",
+__all__ = ["AutomatonHeuristic", "verify_chain", "EXHAUSTED", "GmamSearch", "SUCCESS", "SearchResult", "TIMEOUT", "build_plan",
            "trace", "update_cost"]
