@@ -39,6 +39,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--request-seed", type=int, default=5)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--jobs", type=int, default=1, help="preprocessing processes (cache miss only)")
+    ap.add_argument("--per-edge", type=int, default=2, help="Planner(per_edge=...): children sampled per edge")
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--warm-up", action="store_true")
     args = ap.parse_args(argv)
@@ -54,7 +55,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.path.insert(0, str(ROOT / "test"))
         from test_planner import check_plan as check
     for method in args.methods.split(","):
-        planner = Planner(cell, wc, automaton, artifacts)
+        planner = Planner(cell, wc, automaton, artifacts, per_edge=args.per_edge)
         if args.warm_up:
             print(f"{method}: warm-up {planner.warm_up():.1f} s", flush=True)
         times, ok = [], 0
