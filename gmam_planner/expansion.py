@@ -60,6 +60,7 @@ from .automaton import HANDOFF, STABLE, Automaton, Edge
 from .cell import ArmSet, Cell
 from .geometry import Pose
 from .primitives import ARM_REACH, make_context
+from .workcell import van_der_corput_order
 from .roadmap import RoadmapGraph
 from .timing import MotionSegment, path_duration, workcell_vmax
 
@@ -166,18 +167,6 @@ def _qkey(q: np.ndarray) -> bytes:
 
 def _pkey(p: Pose) -> bytes:
     return np.round(np.concatenate([p.position, p.orientation]).astype(float), 6).tobytes()
-
-
-def _vdc_order(n: int) -> list[int]:
-    """1..n, coarse to fine (n first), so collisions show up early."""
-    order, seen, step = [n], {n}, n
-    while step > 1:
-        step = max(1, step // 2)
-        for i in range(step, n, step):
-            if i not in seen:
-                seen.add(i)
-                order.append(i)
-    return order
 
 
 class Expander:
@@ -776,7 +765,7 @@ class Expander:
             qa, qb = np.asarray(qa, float), np.asarray(qb, float)
             wc.set_configs(fixed)
             steps = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / res - 1e-9)))
-            for i in _vdc_order(steps):
+            for i in van_der_corput_order(steps):
                 deadline.check()
                 q = qa + (qb - qa) * (i / steps)
                 holding = dict(still_holding)

@@ -651,7 +651,7 @@ class Workcell:
         q_a, q_b = np.asarray(q_a, float), np.asarray(q_b, float)
         n = self._steps(float(np.max(np.abs(q_b - q_a))), resolution)
         # check in a bisection-like order so collisions are found early
-        for i in _van_der_corput_order(n):
+        for i in van_der_corput_order(n):
             if not self.arm_valid(arm, q_a + (q_b - q_a) * (i / n)):
                 return False
         return True
@@ -669,7 +669,7 @@ class Workcell:
         delta = max((float(np.max(np.abs(qb[a] - qa[a]))) for a in arms), default=0.0)
         n = self._steps(delta, resolution)
         carrier = next(iter(holding)) if holding else None
-        for i in _van_der_corput_order(n):
+        for i in van_der_corput_order(n):
             t = i / n
             cfg = {a: qa[a] + (qb[a] - qa[a]) * t for a in arms}
             self.set_configs(cfg)
@@ -733,7 +733,7 @@ class Workcell:
         return self.cell.obstacle(name)
 
 
-def _van_der_corput_order(n: int) -> list[int]:
+def van_der_corput_order(n: int) -> list[int]:
     """1..n in an order that visits the segment coarsely first (n last is fine too)."""
     order: list[int] = [n]
     seen = {n}
