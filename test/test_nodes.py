@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -100,3 +101,19 @@ def test_service_plan_is_valid_and_bag_reads_back(session):
     np.testing.assert_allclose(recorded.trajectory.positions, traj.positions)
     np.testing.assert_allclose(recorded.trajectory.times, traj.times, atol=1e-9)
     assert [t.kind for t in recorded.transitions] == solve["transitions"]
+
+
+def test_service_bag_reads_back_with_mcap_too(session):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    tmp, results = session[6], session[5]
+    solve = results["solve"]
+    assert solve["success"], solve
+    z = np.load(tmp / "plan.npz")
+    (mcap_file,) = list(Path(solve["bag_path"]).glob("*.mcap"))
+    with mcap_file.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        trajs = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/gmam/trajectory"])]
+    (traj,) = trajs
+    np.testing.assert_allclose(np.array([p.positions for p in traj.points]), z["positions"])
+    assert list(traj.joint_names) == list(z["joint_names"])
