@@ -21,6 +21,10 @@ $(STAMP): requirements.txt requirements-build.txt constraints.txt setup.py tools
 demo: $(STAMP)
 	$(VENV)/bin/gmam demo --params $(DEMO_PARAMS)
 
+bench: $(STAMP)
+	$(VENV)/bin/gmam bench --params config/shelves.yaml --queries 100 --seed 0 --timeout 60 --out bench_out/shelves
+	$(VENV)/bin/gmam bench --params config/table.yaml --queries 100 --seed 0 --timeout 60 --out bench_out/table
+
 test: $(STAMP)
 	$(PY) -m pytest test -q
 
