@@ -36,7 +36,7 @@ import numpy as np
 
 from .expansion import GOAL, GOAL_POSE, Expander, Node, SearchTimeout
 from .plan import PlanStatistics
-from .search import EXHAUSTED, SUCCESS, TIMEOUT, SearchResult, build_plan, verify_chain
+from .search import EXHAUSTED, TIMEOUT, SearchResult, solved, verify_chain
 
 
 class RandomMMP:
@@ -130,13 +130,7 @@ class RandomMMP:
                             in_tree.discard(m.key)
                             m.children, m.parent, m.transition, m.cost = [], None, None, float("inf")
                         continue
-                    stats.search_time = time.monotonic() - t0
-                    stats.expansions = self.iterations
-                    stats.collision_checks = ex.wc.checks - checks0
-                    plan = build_plan(ex, child, stats)
-                    stats.search_time = time.monotonic() - t0
-                    return SearchResult(SUCCESS, f"plan found: {stats.transitions} transitions, "
-                                                 f"{plan.trajectory.duration:.2f} s", plan, stats)
+                    return solved(ex, child, stats, t0, checks0, self.iterations)
         except SearchTimeout:
             return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
                                    f"({self.iterations} iterations, {len(tree)} nodes)")

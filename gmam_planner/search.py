@@ -140,12 +140,28 @@ def build_plan(expander: Expander, goal: Node, statistics: PlanStatistics) -> Pl
     return Plan(transitions, trajectory, statistics)
 
 
-def _reparent(o: Node, u: Node, tr) -> None:
-    if o.parent is not None:
+def solved(ex, goal: Node, stats, t0: float, checks0: int, expansions: int) -> "SearchResult":
+    """The SUCCESS result for ``goal``: statistics completed, plan traced and timed."""
+    stats.search_time = time.monotonic() - t0
+    stats.expansions = expansions
+    stats.collision_checks = ex.wc.checks - checks0
+    plan = build_plan(ex, goal, stats)
+    stats.search_time = time.monotonic() - t0
+    return SearchResult(SUCCESS, f"plan found: {stats.transitions} transitions, "
+                                 f"{plan.trajectory.duration:.2f} s", plan, stats)
+
+
+def _detach(node: Node) -> None:
+    if node.parent is not None:
         try:
-            o.parent.children.remove(o)
+            node.parent.children.remove(node)
         except ValueError:
             pass
+    node.parent, node.transition = None, None
+
+
+def _reparent(o: Node, u: Node, tr) -> None:
+    _detach(o)
     o.parent, o.transition = u, tr
     u.children.append(o)
 
@@ -163,12 +179,7 @@ def update_cost(o: Node) -> None:
 def _invalidate(node: Node) -> None:
     """Detach ``node`` from its parent (its transition failed verification): it and its
     subtree become unreached (cost inf) until a search step reaches them again."""
-    if node.parent is not None:
-        try:
-            node.parent.children.remove(node)
-        except ValueError:
-            pass
-    node.parent, node.transition = None, None
+    _detach(node)
     stack = [node]
     while stack:
         n = stack.pop()
@@ -253,17 +264,11 @@ class GmamSearch:
                         update_cost(o)
                 u.expanded += 1
                 self.expansions += 1
-            stats.search_time = time.monotonic() - t0
-            stats.expansions = self.expansions
-            stats.collision_checks = ex.wc.checks - checks0
-            plan = build_plan(ex, goal, stats)
-            stats.search_time = time.monotonic() - t0
-            return SearchResult(SUCCESS, f"plan found: {stats.transitions} transitions, "
-                                         f"{plan.trajectory.duration:.2f} s", plan, stats)
+            return solved(ex, goal, stats, t0, checks0, self.expansions)
         except SearchTimeout:
             return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
                                    f"({self.expansions} expansions, {len(open_set)} nodes)")
 
 
 __all__ = ["AutomatonHeuristic", "verify_chain", "EXHAUSTED", "GmamSearch", "SUCCESS", "SearchResult", "TIMEOUT", "build_plan",
-           "trace", "update_cost"]
+           "solved", "trace", "update_cost"]
