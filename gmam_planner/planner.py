@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import enum
 import math
+import time
 import traceback
 from dataclasses import dataclass
 
@@ -67,6 +68,8 @@ class PlanResult:
     status: Status
     message: str
     plan: Plan | None = None
+    # The search's statistics, also when it failed (timeout, exhausted).
+    statistics: PlanStatistics | None = None
 
     @property
     def success(self) -> bool:
@@ -187,12 +190,15 @@ class Planner:
     # ---- planning ------------------------------------------------------------------------
 
     def plan(self, request: PlanningRequest) -> PlanResult:
+        t0 = time.monotonic()
         try:
             return self._plan(request)
         except RequestError as exc:
             return PlanResult(Status.INVALID_REQUEST, str(exc))
         except SearchTimeout:
-            return PlanResult(Status.TIMEOUT, "timed out before the search started")
+            # The time went to the query poses' grasps; no search step ran.
+            stats = PlanStatistics(search_time=time.monotonic() - t0, method=request.method or "gmam")
+            return PlanResult(Status.TIMEOUT, "timed out before the search started", statistics=stats)
         except Exception as exc:  # noqa: BLE001 - must not crash on any input
             tb = traceback.format_exc(limit=3)
             return PlanResult(Status.INTERNAL_ERROR, f"internal error: {exc!r}\n{tb}")
@@ -238,13 +244,10 @@ class Planner:
             from .random_mmp import RandomMMP
             search = RandomMMP(ex, goal_bias=self.goal_bias)
         result = search.run()
-        if result.status == SEARCH_SUCCESS:
-            return PlanResult(Status.SUCCESS, result.message, result.plan)
-        if result.status == SEARCH_TIMEOUT:
-            return PlanResult(Status.TIMEOUT, result.message)
-        if result.status == EXHAUSTED:
-            return PlanResult(Status.UNREACHABLE, result.message)
-        return PlanResult(Status.INTERNAL_ERROR, result.message)
+        status = {SEARCH_SUCCESS: Status.SUCCESS, SEARCH_TIMEOUT: Status.TIMEOUT,
+                  EXHAUSTED: Status.UNREACHABLE}.get(result.status, Status.INTERNAL_ERROR)
+        return PlanResult(status, result.message, result.plan if status == Status.SUCCESS else None,
+                          result.statistics)
 
     def _empty_plan(self, pose: Pose, method: str) -> Plan:
         arms = list(self.cell.arms)

@@ -163,6 +163,7 @@ def test_timeout_returns_promptly(setup):
         elapsed = time.monotonic() - t0
         assert result.status == Status.TIMEOUT, result.message
         assert elapsed < 1.5
+        assert result.statistics is not None and result.statistics.search_time > 0.0
 
 
 def _bad(pose: Pose, position=None, orientation=None) -> Pose:

@@ -22,7 +22,7 @@ from gmam_msgs.msg import RoadmapArray
 from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.artifacts_conv import artifacts_from_msgs
 from gmam_msgs_py.automaton_conv import automaton_from_msg
-from gmam_msgs_py.plan_conv import fill_response
+from gmam_msgs_py.plan_conv import fill_response, statistics_to_msg
 
 from ..bag import write_plan_bag
 from ..geometry import Pose
@@ -108,6 +108,8 @@ class PlannerNode(Node):
             return res
         res.status, res.message = int(result.status), result.message
         res.success = result.status == Status.SUCCESS
+        if result.plan is None and result.statistics is not None:
+            res.statistics = statistics_to_msg(result.statistics)  # what the failed search did
         if result.plan is not None:
             fill_response(res, result.plan)
             if req.record and res.success:
