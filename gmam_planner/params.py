@@ -68,11 +68,6 @@ def load_params_file(path: str | Path, node_name: str | None = None) -> Params:
     return out
 
 
-def params_hash_text(path: str | Path) -> bytes:
-    """The bytes that identify a cell file for caching."""
-    return Path(path).read_bytes()
-
-
 # ---- typed getters -------------------------------------------------------------------------
 
 _MISSING = object()
@@ -110,13 +105,6 @@ def get_str(params: Params, name: str, default: Any = _MISSING, choices: tuple[s
         raise ParameterError(name, value, "expected a string")
     if choices is not None and value not in choices:
         raise ParameterError(name, value, f"must be one of {', '.join(choices)}")
-    return value
-
-
-def get_bool(params: Params, name: str, default: Any = _MISSING) -> bool:
-    value = _get(params, name, default)
-    if not isinstance(value, bool):
-        raise ParameterError(name, value, "expected true or false")
     return value
 
 

@@ -11,8 +11,8 @@ from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.plan_conv import pose_to_msg
 
 from .geometry import Pose
+from .nodes.common import PLAN_SERVICE
 
-PLAN_SERVICE = "/gmam/plan_manipulation"
 
 
 def pose_from_values(values: Sequence[float]) -> Pose:

@@ -11,6 +11,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ..params import ParameterError
 
+PLAN_SERVICE = "/gmam/plan_manipulation"
+
 # Published once, kept for late subscribers (like ROS 1 latched topics).
 LATCHED = QoSProfile(
     depth=1,

@@ -29,13 +29,13 @@ from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
 from ..workcell import BAXTER_URDF, Workcell, find_share_dir
-from .common import LATCHED, run_node
+from .common import LATCHED, PLAN_SERVICE, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
 
-PLAN_SERVICE = "/gmam/plan_manipulation"
-_INPUTS = {"automaton": AUTOMATON_TOPIC, "artifacts": ARTIFACTS_TOPIC, "roadmaps": ROADMAPS_TOPIC,
-           "heuristic": HEURISTIC_TOPIC}
+# What the planner waits for: key -> (message type, latched topic).
+_INPUTS = {"automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (ArtifactsMsg, ARTIFACTS_TOPIC),
+           "roadmaps": (RoadmapArray, ROADMAPS_TOPIC), "heuristic": (HeuristicMsg, HEURISTIC_TOPIC)}
 
 
 def raw_pose(msg) -> Pose:
@@ -54,17 +54,17 @@ class PlannerNode(Node):
         self._descriptions = {robot.name: urdf for robot in self.cell.robots}
         self._received: dict[str, object] = {}
         self.planner: Planner | None = None
-        for key, (msg_type, topic) in {
-            "automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (ArtifactsMsg, ARTIFACTS_TOPIC),
-            "roadmaps": (RoadmapArray, ROADMAPS_TOPIC), "heuristic": (HeuristicMsg, HEURISTIC_TOPIC),
-        }.items():
+        for key, (msg_type, topic) in _INPUTS.items():
             self.create_subscription(msg_type, topic, lambda m, k=key: self._receive(k, m), LATCHED)
         self.create_service(PlanManipulation, PLAN_SERVICE, self._serve)
         self._wait_timer = self.create_timer(5.0, self._log_waiting)
-        self.get_logger().info(f"cell '{self.cell.name}': waiting for {', '.join(_INPUTS.values())}")
+        self.get_logger().info(f"cell '{self.cell.name}': waiting for {', '.join(self._missing())}")
+
+    def _missing(self) -> list[str]:
+        return [topic for key, (_, topic) in _INPUTS.items() if key not in self._received]
 
     def _log_waiting(self) -> None:
-        missing = [t for k, t in _INPUTS.items() if k not in self._received]
+        missing = self._missing()
         if missing:
             self.get_logger().info(f"still waiting for {', '.join(missing)}")
         else:
@@ -93,8 +93,7 @@ class PlannerNode(Node):
     def _serve(self, req: PlanManipulation.Request, res: PlanManipulation.Response) -> PlanManipulation.Response:
         if self.planner is None:
             res.success, res.status = False, PlanManipulation.Response.NOT_READY
-            res.message = "planner not ready: waiting for " + ", ".join(
-                t for k, t in _INPUTS.items() if k not in self._received)
+            res.message = "planner not ready: waiting for " + ", ".join(self._missing())
             return res
         request = PlanningRequest(
             object_start=raw_pose(req.object_start), object_goal=raw_pose(req.object_goal),
