@@ -21,12 +21,14 @@ Collision checking
 The URDF is loaded with ``URDF_MERGE_FIXED_LINKS`` (fixed links merged into their moving
 parent: joint resets and FK about 2.5x cheaper).  The SRDF's ``disable_collisions`` pairs are
 mapped onto the merged links (a merged pair is off when the pair of its principal links is
-off, the torso standing for the root); members of the root whose checks would be lost that way
-(the two head spheres; the pedestal, as its bounding box) get static proxy bodies.  The
-test suite checks that no collision of the unmerged model is missed.
+off, or every member pair is).  The root (torso, pedestal, head spheres merged into ``base``)
+takes no part in collision checking itself: each of its members is a static proxy body with
+the root's own shapes (the same convex hulls for the meshes), paired with the moving links
+by that member's SRDF pairs.  That is exact per member and about twice as fast as the root's
+compound shape.  The test suite checks that no collision of the unmerged model is missed.
 
-Collision filter groups: bit 0 = static (obstacles, proxies and every robot's root: torso,
-pedestal, head), bit 1+i = arm i, bit 1+n = the object.  Static parts never test against each
+Collision filter groups: bit 0 = static (obstacles, root proxies, the head and every link no
+arm moves), bit 1+i = arm i, bit 1+n = the object.  Static parts never test against each
 other.  ``state_valid`` runs in the full mode (everything that moves); a run of
 :data:`MODE_SWITCH_STREAK` consecutive ``arm_valid`` calls for one arm switches to that arm's
 mode, where only its pairs with itself and the static parts are computed.  Bullet applies
@@ -67,8 +69,6 @@ MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its fi
 BAXTER_URDF = "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
 BAXTER_SRDF = "example-robot-data/robots/baxter_description/srdf/baxter_manipulation.srdf"
 FINGER_OPEN = 0.020833
-# bounding boxes (centre, size in the link frame) of collision meshes that may need a proxy
-_MESH_PROXY_BOXES = {"pedestal": ((-0.0425, 0.0, -0.493), (0.923, 0.836, 0.866))}
 
 # Candidate rest configurations (s0, s1, e0, e1, w0, w1, w2) for the left arm; the right arm
 # mirrors s0, e0, w0, w2.  The first one that is collision-free in the cell is home.
@@ -185,6 +185,7 @@ class Workcell:
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.checks = 0
         self._pb = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        self._cid = self._pb._client
         pb = self._pb
         self._share = find_share_dir()
         pb.setAdditionalSearchPath(str(self._share))
@@ -203,29 +204,24 @@ class Workcell:
         for link, m in merged.items():
             if link in with_col:
                 members.setdefault(m, []).append(link)
-        # A merged pair is switched off when the SRDF disables the pair of its principal
-        # members (the link itself; for the root "base", the torso) or every member pair.
-        # Members of the root whose checks are lost that way (head spheres, pedestal) get
-        # static proxy bodies.  test_workcell compares the result with the unmerged model.
-        principal = {m: (m if m in with_col else ("torso" if "torso" in ms else ms[0]))
-                     for m, ms in members.items()}
+        # A merged pair of moving links is switched off when the SRDF disables the pair of
+        # their principal members (the links themselves) or every member pair.  The root
+        # ("base": torso, pedestal, head, ...) is one compound shape that cannot be filtered
+        # per member, and Bullet's compound-compound pairs are slow: the root's collisions are
+        # switched off and every member with collision geometry gets its own static proxy
+        # body, paired with each moving link by the SRDF's pairs of that member.
+        # test_workcell compares the result with the unmerged model.
+        principal = {m: (m if m in with_col else ms[0]) for m, ms in members.items()}
         skip = set(srdf)
         merged_disabled = []
-        names = sorted(members)
+        names = sorted(m for m in members if m != "base")
         for i, ma in enumerate(names):
             for mb in names[i + 1:]:
                 if frozenset((principal[ma], principal[mb])) in skip or \
                         all(frozenset((a, b)) in skip for a in members[ma] for b in members[mb]):
                     merged_disabled.append((ma, mb))
-        lost: dict[str, set[str]] = {}  # root member -> merged links it must be checked against
-        for ma, mb in merged_disabled:
-            if "base" not in (ma, mb):
-                continue
-            other = mb if ma == "base" else ma
-            for a in members["base"]:
-                if a != principal["base"] and any(frozenset((a, b)) not in skip for b in members[other]):
-                    lost.setdefault(a, set()).add(other)
-        self._lost_checks = lost
+        root_members = members.get("base", [])
+        self._proxy_names: dict[int, str] = {}
         for robot in cell.robots:
             x, y, z, yaw = robot.base
             with _quiet_stdout():  # Bullet prints every merged link to fd 1
@@ -234,22 +230,19 @@ class Workcell:
                                    flags=pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_MERGE_FIXED_LINKS)
             self._robot_bodies[robot.name] = body
             link_index = {pb.getJointInfo(body, j)[12].decode(): j for j in range(pb.getNumJoints(body))}
-            link_index[pb.getBodyInfo(body)[0].decode()] = -1
             for a, b in merged_disabled:
                 if a in link_index and b in link_index:
                     pb.setCollisionFilterPair(body, body, link_index[a], link_index[b], 0)
             for link in [-1, *range(pb.getNumJoints(body))]:
                 self._owner[(body, link)] = -1
-            # The root's compound shape cannot be filtered per member: the members other than
-            # the torso get their own static proxy bodies with the SRDF's pairs applied.
-            base_pose = Pose.of([x, y, z], yaw_quat(yaw))
-            for member, others in lost.items():
-                for proxy in self._make_proxies(member, base_pose):
+            pb.setCollisionFilterGroupMask(body, -1, 0, 0)
+            for member in root_members:
+                for proxy in self._make_proxies(body, member):
                     self._owner[(proxy, -1)] = -1
-                    for ml in link_index:
-                        if ml not in others and ml != "base":
-                            pb.setCollisionFilterPair(proxy, body, -1, link_index[ml], 0)
-                    pb.setCollisionFilterPair(proxy, body, -1, -1, 0)
+                    self._proxy_names[proxy] = f"{robot.name}/{member}"
+                    for ml, j in link_index.items():
+                        if all(frozenset((member, m)) in skip for m in members.get(ml, [ml])):
+                            pb.setCollisionFilterPair(proxy, body, -1, j, 0)
             # open fingers, head straight
             for j in range(pb.getNumJoints(body)):
                 nm = pb.getJointInfo(body, j)[1].decode()
@@ -287,8 +280,8 @@ class Workcell:
         # every collision object, grouped by owner, for the collision filter modes
         self._colliders: dict[int, list[tuple[int, int]]] = {}
         for key, owner in self._owner.items():
-            if key[0] in self._robot_bodies.values() and not pb.getCollisionShapeData(key[0], key[1]):
-                continue  # links without collision geometry
+            if key[0] in self._robot_bodies.values() and (key[1] == -1 or not pb.getCollisionShapeData(*key)):
+                continue  # links without collision geometry; the roots (their proxies stand in)
             self._colliders.setdefault(owner, []).append(key)
         self._mode: int | None = None
         self._filter_state: dict[int, tuple[int, int]] = {}
@@ -320,24 +313,32 @@ class Workcell:
                     changed = True
         return out
 
-    def _make_proxies(self, link: str, base_pose: Pose) -> list[int]:
-        """Static bodies for the collision elements of URDF link ``link`` (merged into the root)."""
+    def _make_proxies(self, body: int, link: str) -> list[int]:
+        """Static bodies for the collision elements of URDF link ``link``, merged into the root
+        of robot ``body``: primitives from the URDF, meshes as the convex hull Bullet built for
+        the root (same vertices, same pose), so the proxies are the root's own shapes."""
         pb = self._pb
-        root = ET.parse(self._share / BAXTER_URDF).getroot() if not hasattr(self, "_urdf_root") else self._urdf_root
-        self._urdf_root = root
+        if not hasattr(self, "_urdf_root"):
+            self._urdf_root = ET.parse(self._share / BAXTER_URDF).getroot()
+        pos, orn = pb.getBasePositionAndOrientation(body)  # the root's inertial frame
+        inertial = Pose.of(pos, orn)
+        local = pb.getDynamicsInfo(body, -1)[3:5]
+        base_pose = inertial * Pose.of(*local).inverse()  # the URDF link frame
+        children = pb.getCollisionShapeData(body, -1)
         out = []
-        for lk in root.findall("link"):
+        for lk in self._urdf_root.findall("link"):
             if lk.get("name") != link:
                 continue
             for col in lk.findall("collision"):
                 origin = col.find("origin")
                 xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
                 rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+                pose = base_pose * self._link_offset[link] * Pose.of(xyz, pybullet.getQuaternionFromEuler(rpy))
                 geom = col.find("geometry")
                 shape = None
                 if geom.find("sphere") is not None:
                     r = float(geom.find("sphere").get("radius"))
-                    if r > 0.001:
+                    if r > 0.001:  # Bullet's minimum radius: the URDF's placeholder spheres
                         shape = pb.createCollisionShape(pybullet.GEOM_SPHERE, radius=r)
                 elif geom.find("box") is not None:
                     half = [float(v) / 2 for v in geom.find("box").get("size").split()]
@@ -346,17 +347,18 @@ class Workcell:
                     c = geom.find("cylinder")
                     shape = pb.createCollisionShape(pybullet.GEOM_CYLINDER, radius=float(c.get("radius")),
                                                     height=float(c.get("length")))
-                elif geom.find("mesh") is not None and link in _MESH_PROXY_BOXES:
-                    # pybullet cannot build DAE shapes outside loadURDF: use the mesh's
-                    # bounding box (measured in the link frame)
-                    centre, size = _MESH_PROXY_BOXES[link]
-                    shape = pb.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[v / 2 for v in size],
-                                                    collisionFramePosition=list(centre))
                 elif geom.find("mesh") is not None:
-                    raise WorkcellError(f"cannot build a collision proxy for mesh link {link!r}: {sorted(self._lost_checks[link])}")
+                    # pybullet cannot load DAE files outside loadURDF: take the hull it built
+                    tail = geom.find("mesh").get("filename").split("meshes/", 1)[-1]
+                    hits = [i for i, d in enumerate(children) if d[4].decode().endswith(tail)]
+                    if len(hits) != 1 or tuple(children[hits[0]][3]) != (1.0, 1.0, 1.0):
+                        raise WorkcellError(f"cannot build a collision proxy for mesh {tail!r} of link {link!r}")
+                    d = children[hits[0]]
+                    verts = pb.getMeshData(body, -1, collisionShapeIndex=hits[0])[1]
+                    shape = pb.createCollisionShape(pybullet.GEOM_MESH, vertices=[list(v) for v in verts])
+                    pose = inertial * Pose.of(d[5], d[6])
                 if shape is None:
                     continue
-                pose = base_pose * self._link_offset[link] * Pose.of(xyz, pybullet.getQuaternionFromEuler(rpy))
                 out.append(pb.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=-1,
                                               basePosition=pose.position.tolist(),
                                               baseOrientation=pose.orientation.tolist()))
@@ -432,9 +434,11 @@ class Workcell:
 
     def set_config(self, arm: str, q) -> None:
         a = self._arm[arm]
-        q = np.asarray(q, dtype=float)
-        self._pb.resetJointStatesMultiDof(a.body, a.joints, [[float(v)] for v in q])
-        a.q = q.copy()
+        q = np.array(q, dtype=float)  # a copy: the caller may change its array later
+        # pybullet module functions with the client id: bullet_client's __getattr__ builds a
+        # functools.partial on every call, a measurable share of a collision check
+        pybullet.resetJointStatesMultiDof(a.body, a.joints, [[v] for v in q.tolist()], physicsClientId=self._cid)
+        a.q = q
 
     def set_configs(self, configs: dict[str, np.ndarray]) -> None:
         for arm, q in configs.items():
@@ -442,10 +446,11 @@ class Workcell:
 
     def set_object_pose(self, pose: Pose | None) -> None:
         if pose is None:
-            self._pb.resetBasePositionAndOrientation(self._object, list(HIDDEN_POSITION), [0, 0, 0, 1])
+            pybullet.resetBasePositionAndOrientation(self._object, HIDDEN_POSITION, (0, 0, 0, 1),
+                                                     physicsClientId=self._cid)
         else:
-            self._pb.resetBasePositionAndOrientation(self._object, pose.position.tolist(),
-                                                     pose.orientation.tolist())
+            pybullet.resetBasePositionAndOrientation(self._object, pose.position.tolist(),
+                                                     pose.orientation.tolist(), physicsClientId=self._cid)
         self._object_pose = pose
 
     @property
@@ -456,7 +461,7 @@ class Workcell:
 
     def _gripper_link_pose(self, arm: str) -> Pose:
         a = self._arm[arm]
-        s = self._pb.getLinkState(a.body, a.gripper_link, computeForwardKinematics=True)
+        s = pybullet.getLinkState(a.body, a.gripper_link, computeForwardKinematics=True, physicsClientId=self._cid)
         return Pose.of(s[4], s[5])
 
     def fk(self, arm: str, q=None) -> Pose:
@@ -562,9 +567,9 @@ class Workcell:
             pb.resetBasePositionAndOrientation(body, pos, orn)
 
     def _contacts(self):
-        self._pb.performCollisionDetection()
+        pybullet.performCollisionDetection(physicsClientId=self._cid)
         self.checks += 1
-        return self._pb.getContactPoints()
+        return pybullet.getContactPoints(physicsClientId=self._cid)
 
     def arm_valid(self, arm: str, q=None) -> bool:
         """``arm`` at ``q`` free of the static environment and of itself (other arms and the
@@ -633,6 +638,8 @@ class Workcell:
         for n, b in self._obstacle_bodies.items():
             if b == body:
                 return f"obstacle/{n}"
+        if body in self._proxy_names:
+            return self._proxy_names[body]
         for n, b in self._robot_bodies.items():
             if b == body:
                 nm = self._pb.getBodyInfo(b)[0].decode() if link == -1 else \

@@ -235,7 +235,9 @@ def test_merged_model_agrees_with_unmerged_urdf(shelves):
                 n += 1
             shelves.set_config(arm, shelves.home(arm))
         assert missed == 0
-        assert extra <= 0.03 * n  # the pedestal proxy box is slightly larger than its mesh
+        # the root's members are checked with their own SRDF pairs, exactly as unmerged; a
+        # merged moving link may still be checked where only some of its members should be
+        assert extra <= 0.01 * n, (extra, n)
     finally:
         pybullet.disconnect(pb)
 
