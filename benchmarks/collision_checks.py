@@ -6,6 +6,7 @@
 Prints checks per second for ``arm_valid`` (one arm against the static environment and
 itself: the roadmap's checker) and ``state_valid`` (every arm at a random configuration
 against everything), on uniformly random configurations, plus the fraction found valid.
+The configurations are sampled before each timing starts.
 """
 from __future__ import annotations
 
@@ -30,15 +31,15 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{path}: cell '{wc.cell.name}', {len(wc.arms)} arms, loaded in {time.perf_counter() - t0:.1f} s")
         rng = np.random.default_rng(args.seed)
         per_arm = max(1, args.n // len(wc.arms))
-        total, valid = 0, 0
-        t = time.perf_counter()
+        total, valid, dt = 0, 0, 0.0
         for arm in wc.arms:
-            qs = [wc.sample_config(arm, rng) for _ in range(per_arm)]
+            qs = [wc.sample_config(arm, rng) for _ in range(per_arm)]  # sampled outside the timing
+            t = time.perf_counter()
             for q in qs:
                 valid += wc.arm_valid(arm, q)
+            dt += time.perf_counter() - t
             total += per_arm
             wc.set_config(arm, wc.home(arm))
-        dt = time.perf_counter() - t
         print(f"  arm_valid:   {total / dt:8.0f} checks/s  ({total} checks, {valid / total:.1%} valid)")
         configs = [{a: wc.sample_config(a, rng) for a in wc.arms} for _ in range(args.n)]
         valid = 0
@@ -50,10 +51,10 @@ def main(argv: list[str] | None = None) -> None:
         home = {a: wc.home(a) for a in wc.arms}
         wc.set_configs(home)
         valid = 0
+        singles = [(wc.arms[i % len(wc.arms)], wc.sample_config(wc.arms[i % len(wc.arms)], rng)) for i in range(args.n)]
         t = time.perf_counter()
-        for i in range(args.n):
-            arm = wc.arms[i % len(wc.arms)]
-            valid += wc.state_valid({arm: wc.sample_config(arm, rng)})
+        for arm, q in singles:
+            valid += wc.state_valid({arm: q})
             wc.set_config(arm, home[arm])
         dt = time.perf_counter() - t
         print(f"  state_valid: {args.n / dt:8.0f} checks/s  (one arm random, the others at home; {valid / args.n:.1%} valid)")

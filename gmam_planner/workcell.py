@@ -64,6 +64,7 @@ from .geometry import Pose, yaw_quat
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
 CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
+CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-contacts (default 0.02)
 HIDDEN_POSITION = (0.0, 0.0, -50.0)
 MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used  # where the object goes when it is absent
 BAXTER_URDF = "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
@@ -187,6 +188,12 @@ class Workcell:
         self._pb = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         self._cid = self._pb._client
         pb = self._pb
+        # Only penetration counts (CONTACT_TOLERANCE), so Bullet need not keep near-contacts:
+        # a small breaking threshold keeps the AABBs tight (fewer broadphase pairs; it is a
+        # process-wide Bullet setting, every Workcell sets the same value).  A validity answer
+        # does not depend on the order of the pairs, so Bullet need not sort them each pass.
+        pb.setPhysicsEngineParameter(contactBreakingThreshold=CONTACT_BREAKING_THRESHOLD,
+                                     deterministicOverlappingPairs=0)
         self._share = find_share_dir()
         pb.setAdditionalSearchPath(str(self._share))
         n = len(self.arms)
