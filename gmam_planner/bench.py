@@ -8,8 +8,13 @@ time limit, and returns the results document that :func:`write_outputs` stores a
 In process (the default) the queries are solved by ``jobs`` worker processes started with the
 'spawn' context (pybullet clients do not survive ``fork``); each worker builds its own
 Workcell and loads the artifacts from the preprocessing cache once (the parent runs the
-preprocessing first, so the cache is filled exactly once).  With ``via_service`` the three
-nodes are launched and every query goes, sequentially, through ``/gmam/plan_manipulation``.
+preprocessing first, so the cache is filled exactly once).  The parent then fills the warm
+cache (:mod:`~gmam_planner.warm_cache`: the planner's task-invariant IK and Cartesian lines)
+once, and every worker loads it before it times any query, so search times do not include
+that query-independent work; with ``cold`` neither happens and the first queries of each
+worker pay for it lazily.  With ``via_service`` the three nodes are launched and every query
+goes, sequentially, through ``/gmam/plan_manipulation`` (the planner node warms up only when
+the cell's ``planner.warm_up`` says so).
 
 Statistics as the paper computes them (Fig. 12 caption): means -- and the median search time --
 over the queries solved by *all* methods run; timeout and success rates over all queries.
@@ -83,6 +88,7 @@ class BenchConfig:
     progress: bool = True
     argv: Sequence[str] | None = None  # recorded in meta (default sys.argv)
     service_wait: float = 900.0  # s to wait for the service (preprocessing may run first)
+    cold: bool = False  # no warm cache: search times include the lazy task-invariant IK
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -184,15 +190,18 @@ def plan_seed(seed: int, query: int) -> int:
 
 
 def _row(query: int, method: str, seed: int, code: int, message: str, stats, wall: float) -> dict:
+    """One results row.  ``stats``: the plan's statistics, or for a failed search what it did
+    (expansions, collision checks), or None (nothing searched: bad request, set-up failure)."""
     success = code == 0
+    done = stats is not None
     row = {"query": query, "method": method, "status": STATUS_NAMES.get(code, str(code)), "status_code": code,
            "message": message[:MESSAGE_LIMIT], "success": success, "timed_out": code == TIMEOUT_STATUS,
            # a solved query reports its search time; otherwise the time the call took
            "search_time": float(stats.search_time) if success else wall,
-           "expansions": int(stats.expansions) if success else None,
+           "expansions": int(stats.expansions) if done else None,
            "path_duration": float(stats.path_duration) if success else None,
            "transitions": int(stats.transitions) if success else None,
-           "collision_checks": int(stats.collision_checks) if success else None,
+           "collision_checks": int(stats.collision_checks) if done else None,
            "wall_time": wall, "plan_seed": seed}
     return row
 
@@ -233,17 +242,17 @@ def _silence_stdout() -> None:
         pass
 
 
-def _worker_init(params: str, cache_dir: str | None, quiet: bool = True) -> None:
+def _worker_init(params: str, cache_dir: str | None, quiet: bool = True, warm: bool = False) -> None:
     if quiet:
         _silence_stdout()
     try:
-        _worker_setup(params, cache_dir)
+        _worker_setup(params, cache_dir, warm)
     except Exception as exc:  # noqa: BLE001 - reported per task as INTERNAL_ERROR rows
         import traceback
         _WORKER["error"] = f"worker set-up failed: {exc!r}\n{traceback.format_exc(limit=4)}"
 
 
-def _worker_setup(params: str, cache_dir: str | None) -> None:
+def _worker_setup(params: str, cache_dir: str | None, warm: bool = False) -> None:
     from .automaton import build_automaton
     from .cell import load_cell
     from .planner import Planner
@@ -252,13 +261,16 @@ def _worker_setup(params: str, cache_dir: str | None) -> None:
     cell = load_cell(params, require_geometry=True)
     artifacts, _ = preprocess(cell, cache_dir=cache_dir, progress=False, jobs=1)
     wc = Workcell(cell)
-    _WORKER["planner"] = Planner(cell, wc, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h), artifacts)
+    planner = Planner(cell, wc, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h), artifacts)
+    if warm:
+        # the parent filled the warm cache: this loads it (computes it only if it is unusable)
+        planner.warm_up(cache_dir=cache_dir)
+    _WORKER["planner"] = planner
 
 
 def _worker_solve(task: tuple) -> dict:
     from .geometry import Pose
     from .planner import PlanningRequest
-    from .plan import PlanStatistics
     query, method, start, goal, timeout, seed = task
     if "planner" not in _WORKER:
         return _row(query, method, seed, 5, _WORKER.get("error", "worker not set up"), None, 0.0)
@@ -267,7 +279,7 @@ def _worker_solve(task: tuple) -> dict:
     t0 = time.monotonic()
     result = _WORKER["planner"].plan(req)
     wall = time.monotonic() - t0
-    stats = result.plan.statistics if result.plan is not None else PlanStatistics(method=method)
+    stats = result.plan.statistics if result.plan is not None else result.statistics
     return _row(query, method, seed, int(result.status), result.message, stats, wall)
 
 
@@ -293,7 +305,7 @@ def solve_in_process(config: BenchConfig, queries) -> list[dict]:
     # ProcessPoolExecutor (not multiprocessing.Pool): a worker that dies raises BrokenProcessPool
     # instead of hanging the bench.
     pool = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"), initializer=_worker_init,
-                               initargs=(str(config.params), config.cache_dir))
+                               initargs=(str(config.params), config.cache_dir, True, not config.cold))
     try:
         with _bar(len(tasks), config.progress, f"bench ({jobs} jobs)") as bar:
             futures = [pool.submit(_worker_solve, t) for t in tasks]
@@ -390,7 +402,8 @@ def machine_info() -> dict:
             "hostname": platform.node()}
 
 
-def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocessing: dict | None) -> dict:
+def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocessing: dict | None,
+         warm: dict | None = None) -> dict:
     return {
         "cell": cell.name, "params_file": str(config.params),
         "params_sha256": hashlib.sha256(Path(config.params).read_bytes()).hexdigest(),
@@ -406,12 +419,38 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
         "wall_time": wall_time,
         "preprocessing": preprocessing,
+        "warm_cache": warm,
         "statistics": "means and median over queries solved by all methods; rates over all queries",
         **config.extra,
     }
 
 
 # ---- the bench -------------------------------------------------------------------------------
+
+def fill_warm_cache(cell, artifacts, config: BenchConfig) -> dict:
+    """Load or compute (and save) the warm cache once, in the parent, with a progress bar;
+    returns what meta records about it."""
+    from .automaton import build_automaton
+    from .planner import Planner
+    from .workcell import Workcell
+    wc = Workcell(cell)
+    try:
+        planner = Planner(cell, wc, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h), artifacts)
+        from tqdm import tqdm
+        with tqdm(desc="warm-up (task-invariant IK)", unit="job", disable=not config.progress,
+                  dynamic_ncols=True, file=sys.stderr) as bar:
+            def progress(done: int, total: int) -> None:
+                bar.total = total
+                bar.n = done
+                bar.refresh()
+            seconds = planner.warm_up(progress, cache_dir=config.cache_dir)
+        path = planner.warm_cache_path(config.cache_dir)
+        counts = {k: len(planner.shared.get(k, {})) for k in ("ik", "cartesian", "handoff_pose", "grasp_confs")}
+    finally:
+        wc.close()
+    return {"used": True, "loaded_from_cache": planner.warm_source == "loaded", "time": seconds,
+            "manifest": str(path), "counts": counts}
+
 
 def run_bench(config: BenchConfig, write: bool = True) -> dict:
     """Validate, generate the queries, solve them, summarise; writes the outputs when ``write``."""
@@ -422,12 +461,15 @@ def run_bench(config: BenchConfig, write: bool = True) -> dict:
     from .preprocess import preprocess
     from .queries import random_queries
     from .workcell import Workcell
-    pre = None
+    pre, warm = None, None
     with quiet_stdout():
         if not config.via_service:
-            # Fill the cache once here; the workers only load it.
-            _, report = preprocess(cell, cache_dir=config.cache_dir, progress=config.progress)
+            # Fill the caches once here; the workers only load them.
+            artifacts, report = preprocess(cell, cache_dir=config.cache_dir, progress=config.progress)
             pre = {"loaded_from_cache": report.loaded_from_cache, "time": report.total_time, "key": report.key}
+            warm = {"used": False} if config.cold else fill_warm_cache(cell, artifacts, config)
+        else:
+            warm = {"used": bool(cell.planner.warm_up), "by": "planner node (planner.warm_up)"}
         wc = Workcell(cell)
         try:
             queries = random_queries(cell, wc, config.queries, config.seed)
@@ -438,7 +480,7 @@ def run_bench(config: BenchConfig, write: bool = True) -> dict:
     else:
         rows = solve_in_process(config, queries)
     doc = {
-        "meta": meta(config, cell, time.monotonic() - t0, started, pre),
+        "meta": meta(config, cell, time.monotonic() - t0, started, pre, warm),
         "queries": [{"index": i, "start": s.as_list(), "goal": g.as_list()} for i, (s, g) in enumerate(queries)],
         "rows": rows,
         "summary": summarize(rows, config.methods),

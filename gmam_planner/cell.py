@@ -10,7 +10,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .params import (ParameterError, Params, get_float, get_int, get_str, get_str_list,
+from .params import (ParameterError, Params, get_bool, get_float, get_int, get_str, get_str_list,
                      get_vector, load_params_file)
 
 ArmSet = tuple[str, ...]  # k arm names, always in the order of ``Cell.arms``
@@ -70,6 +70,7 @@ class PlannerParams:
     timeout: float = 60.0
     goal_tolerance: float = 0.05
     bag_dir: str = "~/.local/share/gmam_planner/bags"
+    warm_up: bool = False  # planner node: load (else compute and save) the warm cache at start-up
 
 
 @dataclass(frozen=True)
@@ -257,6 +258,7 @@ def _parse_planner(params: Params) -> PlannerParams:
         timeout=get_float(params, "planner.timeout", d.timeout, lo=0.0, lo_open=True),
         goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True),
         bag_dir=get_str(params, "planner.bag_dir", d.bag_dir),
+        warm_up=get_bool(params, "planner.warm_up", d.warm_up),
     )
 
 

@@ -950,7 +950,10 @@ class Expander:
         (so a grasp is approached along that axis, reversed); ``"lift"`` raises the hand
         (and the carried object) by LIFT_HEIGHT.  IK every CARTESIAN_STEP, each seeded by
         the previous solution; None when IK fails or the joints jump."""
-        key = (arm, kind, _qkey(q0))
+        # keyed by the exact configuration, not the rounded _qkey: IK solutions of symmetric
+        # grasps at different handoff poses coincide to 1e-10 rad, and a rounded key made the
+        # result depend on which of them came first (cold and warm-started plans differed)
+        key = (arm, kind, np.asarray(q0, dtype=float).tobytes())
         if key in self._cart_cache:
             return self._cart_cache[key]
         self.deadline.check()

@@ -1,6 +1,7 @@
 """Rigid transforms as (position, quaternion xyzw) pairs, the convention of pybullet and ROS."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +35,20 @@ def matrix_to_quat(m: np.ndarray) -> np.ndarray:
     return q if q[3] >= 0 else -q
 
 
+def _rotate(x: float, y: float, z: float, w: float, vx: float, vy: float, vz: float) -> tuple[float, float, float]:
+    """v rotated by the unit quaternion (x, y, z, w): v + 2w (u x v) + 2 u x (u x v)."""
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx))
+
+
+def _canonical(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """The unit quaternion with w >= 0 (the sign matrix_to_quat gives)."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0:
+        n = -n
+    return np.array((x / n, y / n, z / n, w / n))
+
+
 def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
 
@@ -65,10 +80,24 @@ class Pose:
         return m
 
     def __mul__(self, other: "Pose") -> "Pose":
-        return Pose.from_matrix(self.matrix() @ other.matrix())
+        # quaternion algebra on Python floats: several times faster than 4x4 matrices for one
+        # transform, and the search composes hundreds of thousands of them per query
+        x, y, z, w = self.orientation.tolist()
+        px, py, pz = self.position.tolist()
+        bx, by, bz, bw = other.orientation.tolist()
+        vx, vy, vz = other.position.tolist()
+        rx, ry, rz = _rotate(x, y, z, w, vx, vy, vz)
+        return Pose(np.array((px + rx, py + ry, pz + rz)),
+                    _canonical(w * bx + x * bw + y * bz - z * by,
+                               w * by - x * bz + y * bw + z * bx,
+                               w * bz + x * by - y * bx + z * bw,
+                               w * bw - x * bx - y * by - z * bz))
 
     def inverse(self) -> "Pose":
-        return Pose.from_matrix(np.linalg.inv(self.matrix()))
+        x, y, z, w = self.orientation.tolist()
+        px, py, pz = self.position.tolist()
+        rx, ry, rz = _rotate(-x, -y, -z, w, px, py, pz)
+        return Pose(np.array((-rx, -ry, -rz)), _canonical(-x, -y, -z, w))
 
     def as_list(self) -> list[float]:
         return [*map(float, self.position), *map(float, self.orientation)]

@@ -84,6 +84,13 @@ def get_int(params: Params, name: str, default: Any = _MISSING, lo: int | None =
     return value
 
 
+def get_bool(params: Params, name: str, default: Any = _MISSING) -> bool:
+    value = _get(params, name, default)
+    if not isinstance(value, bool):
+        raise ParameterError(name, value, "expected true or false")
+    return value
+
+
 def get_float(params: Params, name: str, default: Any = _MISSING, lo: float | None = None,
               hi: float | None = None, lo_open: bool = False) -> float:
     value = _get(params, name, default)

@@ -19,16 +19,20 @@ Validation, in order, each message naming the field:
 from __future__ import annotations
 
 import enum
+import logging
 import math
 import time
 import traceback
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from .artifacts import Artifacts
+from . import warm_cache
 from .automaton import Automaton, build_automaton
-from .cell import Cell
+from .cache import cache_key
+from .cell import Cell, expand_path
 from .expansion import GOAL_POSE, START_POSE, Deadline, Expander, Query, SearchTimeout
 from .geometry import Pose, quat_to_matrix
 from .plan import Plan, PlanStatistics, Trajectory
@@ -41,6 +45,8 @@ QUATERNION_TOLERANCE = 1e-3
 REST_HEIGHT_TOLERANCE = 0.01  # m, bottom face vs (surface top + 2 mm)
 REST_GAP = 0.002  # stable poses sit 2 mm above their surface
 UPRIGHT_TOLERANCE = 0.05  # rad, object z axis vs vertical
+
+logger = logging.getLogger(__name__)
 
 
 class Status(enum.IntEnum):
@@ -94,17 +100,76 @@ class Planner:
         self.full_automaton = build_automaton(cell.arms, cell.k, None, None)
         # task-invariant online results shared by every query (see Expander)
         self.shared: dict = {}
+        self.warm_complete = False  # shared holds a full warm-up (computed or loaded)
+        self.warm_source: str | None = None  # "loaded" | "computed" after warm_up()
+        self.warm_saved = False  # warm_up() wrote the warm cache
+        self._artifacts_digest: str | None = None
 
-    def warm_up(self, progress=None) -> float:
-        """Precompute the task-invariant online work (IK of held grasps at stable poses and of
-        receiving grasps at handoff poses, Cartesian approach/retreat/lift lines) into
-        :attr:`shared`, so queries do not pay for it; returns the seconds it took.  Optional:
-        without it the same results are computed lazily (and kept) by the first queries."""
-        import time
+    # ---- warm start ----------------------------------------------------------------------
+
+    def warm_cache_dir(self, cache_dir: str | Path | None = None) -> Path:
+        """Where the warm cache lives: ``cache_dir``, else the cell's ``preprocessing.cache_dir``
+        (next to the preprocessing artifacts)."""
+        return expand_path(str(cache_dir) if cache_dir is not None else self.cell.preprocessing.cache_dir)
+
+    def warm_cache_path(self, cache_dir: str | Path | None = None) -> Path:
+        """The manifest of this planner's warm cache entry (it may not exist)."""
+        return warm_cache.manifest_path(self.warm_cache_dir(cache_dir), cache_key(self.cell), self.artifacts,
+                                        digest=self._digest())
+
+    def _digest(self) -> str:
+        if self._artifacts_digest is None:
+            self._artifacts_digest = warm_cache.artifacts_digest(self.artifacts)
+        return self._artifacts_digest
+
+    def load_warm_cache(self, cache_dir: str | Path | None = None) -> "warm_cache.WarmCache | None":
+        """Merge the on-disk warm cache (see :mod:`gmam_planner.warm_cache`) into :attr:`shared`;
+        returns it, or None when there is no usable entry (missing, corrupted, stale: logged)."""
+        found = warm_cache.load(self.warm_cache_dir(cache_dir), cache_key(self.cell), self.artifacts,
+                                digest=self._digest())
+        if found is not None:
+            for name, entries in found.shared.items():
+                self.shared.setdefault(name, {}).update(entries)
+            self.warm_complete = self.warm_complete or found.complete
+        return found
+
+    def save_warm_cache(self, cache_dir: str | Path | None = None) -> Path:
+        """Write the task-invariant part of :attr:`shared` to disk atomically (marked complete
+        only after a full :meth:`warm_up`); returns the manifest path."""
+        return warm_cache.save(self.warm_cache_dir(cache_dir), cache_key(self.cell), self.artifacts, self.shared,
+                               complete=self.warm_complete, digest=self._digest())
+
+    def warm_up(self, progress=None, cache_dir: str | Path | None = None, use_cache: bool = True) -> float:
+        """Fill :attr:`shared` with the task-invariant online work (IK of held grasps at stable
+        poses and of receiving grasps at handoff poses, Cartesian approach/retreat/lift lines),
+        so queries do not pay for it; returns the seconds it took.  With ``use_cache`` a
+        complete warm cache in ``cache_dir`` (default: next to the preprocessing artifacts) is
+        loaded instead, and a computed one is saved there.  ``warm_source`` says which
+        ("loaded" / "computed"), ``warm_saved`` whether it was written.  Optional: without
+        it the same results are computed lazily (and kept) by the first queries; plans are
+        the same either way."""
         t0 = time.monotonic()
+        if use_cache and not self.warm_complete:
+            found = self.load_warm_cache(cache_dir)
+            if found is not None and found.complete:
+                self.warm_source = "loaded"
+                return time.monotonic() - t0
+        if not self.warm_complete:
+            self._precompute(progress)
+            self.warm_complete = True
+            self.warm_source = "computed"
+            if use_cache:
+                try:
+                    self.save_warm_cache(cache_dir)
+                    self.warm_saved = True
+                except OSError as exc:
+                    logger.warning("could not write the warm cache in %s: %s", self.warm_cache_dir(cache_dir), exc)
+        return time.monotonic() - t0
+
+    def _precompute(self, progress=None) -> None:
         sp = self.artifacts.stable_poses[0].pose if self.artifacts.stable_poses else None
         if sp is None:
-            return 0.0
+            return
         rng = np.random.default_rng(0)  # unused by task-invariant work (key-seeded)
         ex = Expander(self.cell, self.wc, self.automaton, self.artifacts, Query(sp, sp), rng, Deadline(1e9),
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
@@ -113,7 +178,6 @@ class Planner:
             ex.precompute(progress)
         finally:
             self.wc.set_configs(self.home)
-        return time.monotonic() - t0
 
     # ---- validation ----------------------------------------------------------------------
 

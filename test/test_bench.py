@@ -103,7 +103,11 @@ def test_results_schema(small):
             assert isinstance(r["expansions"], int) and isinstance(r["transitions"], int)
             assert r["path_duration"] >= 0
         else:
-            assert r["expansions"] is None and r["path_duration"] is None and r["transitions"] is None
+            assert r["path_duration"] is None and r["transitions"] is None
+            # a failed search records what it did (PlanResult.statistics); None: nothing searched
+            assert r["expansions"] is None or (isinstance(r["expansions"], int) and r["expansions"] >= 0)
+            if r["status"] == "TIMEOUT":
+                assert isinstance(r["expansions"], int)
         assert "service_time" not in r
     assert set(on_disk["summary"]) == set(METHODS)
     for m in METHODS:
@@ -117,6 +121,9 @@ def test_results_schema(small):
     assert all(meta["versions"].values())
     assert {"platform", "cpu_model", "cores", "memory_bytes"} <= set(meta["machine"])
     assert meta["command"].startswith("gmam bench") and meta["wall_time"] > 0
+    warm = meta["warm_cache"]  # filled once by the parent, loaded by the workers before timing
+    assert warm["used"] is True and warm["time"] >= 0 and warm["counts"]["ik"] > 0
+    assert Path(warm["manifest"]).is_file() and Path(warm["manifest"]).parent == params.parent / "cache"
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
 
 
@@ -154,6 +161,18 @@ def test_same_seed_same_queries(small):
     assert recorded != other
 
 
+def test_cold_skips_the_warm_cache(small, tmp_path):
+    params, _, doc = small
+    out = tmp_path / "cold"
+    rc = gmam_main(["bench", "--params", str(params), "--queries", "1", "--seed", "3", "--timeout", str(TIMEOUT),
+                    "--methods", "gmam", "--jobs", "1", "--cold", "--no-progress", "--out", str(out)])
+    assert rc == 0
+    cold = json.loads((out / "results.json").read_text())
+    assert cold["meta"]["warm_cache"] == {"used": False}
+    assert cold["queries"][0] == json.loads(json.dumps(doc["queries"][0]))
+    assert [(r["query"], r["method"]) for r in cold["rows"]] == [(0, "gmam")]
+
+
 def test_via_service(small, ros_env, tmp_path):
     """The same queries through the launched nodes and /gmam/plan_manipulation (child process)."""
     import subprocess
@@ -167,6 +186,7 @@ def test_via_service(small, ros_env, tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     svc = json.loads((out / "results.json").read_text())
     assert svc["meta"]["via_service"] is True
+    assert svc["meta"]["warm_cache"]["used"] is False  # the cell's planner.warm_up (default false)
     assert svc["queries"] == json.loads(json.dumps(doc["queries"]))
     assert [(r["query"], r["method"]) for r in svc["rows"]] == [(q, m) for q in range(2) for m in METHODS]
     for r in svc["rows"]:
@@ -183,6 +203,7 @@ def test_via_service(small, ros_env, tmp_path):
 @pytest.mark.parametrize("args, flag", [
     (["--queries", "0"], "--queries"), (["--timeout", "0"], "--timeout"), (["--timeout", "-1"], "--timeout"),
     (["--methods", "gmam,astar"], "--methods"), (["--jobs", "0"], "--jobs"),
+    (["--via-service", "--cold"], "--cold"),
 ])
 def test_bad_arguments_exit_2(args, flag, tmp_path, capsys):
     rc = gmam_main(["bench", "--params", str(CONFIG / "shelves.yaml"), "--out", str(tmp_path / "o"), *args])

@@ -84,3 +84,27 @@ def test_shipped_cells(name, n, stable, handoffs):
     assert (s["stable_states"], s["handoff_states"]) == (stable, handoffs)
     if name == "shelves":
         assert cell.sig_s == () and s["edges"]["move"] == 0
+
+
+def _shelves_with(tmp_path, **planner):
+    import yaml
+    doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
+    doc["/**"]["ros__parameters"]["planner"].update(planner)
+    path = tmp_path / "shelves.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_planner_warm_up_is_a_runtime_bool(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.warm_up is False  # default: the node starts without it
+    on = load_cell(_shelves_with(tmp_path, warm_up=True), require_geometry=True)
+    assert on.planner.warm_up is True
+    assert on.digest() == shipped.digest()  # run-time setting: same artifacts and warm cache
+
+
+@pytest.mark.parametrize("value", ["yes", 1, "true"])
+def test_planner_warm_up_rejects_non_bools(tmp_path, value):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_with(tmp_path, warm_up=value), require_geometry=True)
+    assert info.value.name == "planner.warm_up" and "true or false" in str(info.value)

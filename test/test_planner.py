@@ -145,6 +145,27 @@ def test_same_seed_same_plan(setup, gmam_result):
     assert np.array_equal(again.plan.trajectory.positions, first.plan.trajectory.positions)
 
 
+def test_warm_started_plan_is_the_cold_plan(setup, gmam_result):
+    """The warm cache (task-invariant IK and Cartesian lines; computed and saved next to the
+    preprocessing artifacts on first use, loaded afterwards) changes no plan: the same request
+    and seed give the cold planner's plan, only sooner."""
+    cell, wc, artifacts, planner, queries = setup
+    cold, _ = gmam_result
+    start, goal = queries[0]
+    Planner(cell, wc, planner.automaton, artifacts).warm_up()  # fills the cache when absent
+    warm = Planner(cell, wc, planner.automaton, artifacts)
+    found = warm.load_warm_cache()
+    assert found is not None and found.complete and warm.warm_complete
+    assert found.counts()["ik"] > 0 and found.counts()["cartesian"] > 0
+    assert warm.warm_up() < 1.0 and warm.warm_source is None  # already complete: nothing to do
+    again = warm.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5))
+    assert again.status == cold.status == Status.SUCCESS
+    assert [(t.kind, t.from_state, t.to_state) for t in again.plan.transitions] == \
+        [(t.kind, t.from_state, t.to_state) for t in cold.plan.transitions]
+    assert np.array_equal(again.plan.trajectory.positions, cold.plan.trajectory.positions)
+    assert again.plan.statistics.expansions == cold.plan.statistics.expansions
+
+
 def test_random_mmp_solves_a_shelves_query(setup):
     cell, wc, artifacts, planner, queries = setup
     start, goal = queries[0]

@@ -21,17 +21,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--via-service", action="store_true",
                    help="launch the nodes and plan through /gmam/plan_manipulation, sequentially")
     p.add_argument("--cache-dir", metavar="DIR", help="preprocessing cache (default the cell's preprocessing.cache_dir)")
+    p.add_argument("--cold", action="store_true",
+                   help="skip the warm cache (task-invariant IK computed once, before timing, and loaded by "
+                        "every worker): search times then include that work, done lazily by the first queries")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..bench import BenchConfig, run_bench
+    if args.via_service and args.cold:
+        raise ParameterError("--cold", True, "with --via-service the cell's planner.warm_up decides; set it there")
     if args.via_service and args.cache_dir:
         raise ParameterError("--cache-dir", args.cache_dir,
                              "the nodes use the cell's preprocessing.cache_dir; set it in the cell file")
     config = BenchConfig(params=args.params, queries=args.queries, seed=args.seed, timeout=args.timeout,
                          methods=args.methods, jobs=args.jobs, out=args.out, via_service=args.via_service,
-                         cache_dir=args.cache_dir, progress=not args.no_progress)
+                         cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold)
     run_bench(config)
     out = Path(args.out)
     print((out / "summary.md").read_text().split("\n## Plots")[0])

@@ -5,6 +5,9 @@ primitives from preprocessing_node (``/gmam/roadmaps``, ``/gmam/heuristic``,
 ``/gmam/artifacts``), all latched; it never recomputes them.  Requests are served one at a
 time (a single-threaded executor queues concurrent calls).  With ``record`` the solution is
 written as an MCAP rosbag2 under the cell's ``planner.bag_dir``, which clients cannot change.
+With the cell's ``planner.warm_up`` the node loads the warm cache (the planner's task-invariant
+IK, see :mod:`gmam_planner.warm_cache`) from ``preprocessing.cache_dir`` once it has the
+artifacts, or computes and saves it, before it reports ready (requests wait meanwhile).
 """
 from __future__ import annotations
 
@@ -84,11 +87,29 @@ class PlannerNode(Node):
             self.get_logger().error("preprocessing artifacts are for a different cell file; ignoring them")
             return
         automaton = automaton_from_msg(self._received["automaton"])
-        self.planner = Planner(self.cell, self.workcell, automaton, artifacts)
+        planner = Planner(self.cell, self.workcell, automaton, artifacts)
+        if self.cell.planner.warm_up:
+            self._warm_up(planner)
+        self.planner = planner
         self.get_logger().info(
             f"ready: {len(artifacts.stable_poses)} stable poses, {len(artifacts.handoffs)} handoffs, "
             f"roadmaps {', '.join(f'{a}={len(r.vertices)}' for a, r in artifacts.roadmaps.items())}; "
             f"serving {PLAN_SERVICE}")
+
+    def _warm_up(self, planner: Planner) -> None:
+        """Load the warm cache, else compute and save it (planner.warm_up); never fatal."""
+        path = planner.warm_cache_path()
+        self.get_logger().info(f"warm-up: loading {path} or computing it (planner.warm_up)")
+        try:
+            seconds = planner.warm_up()
+        except Exception as exc:  # noqa: BLE001 - queries then compute the same results lazily
+            self.get_logger().error(f"warm-up failed ({exc!r}); continuing without it")
+            return
+        if planner.warm_source == "loaded":
+            how = f"loaded from {path}"
+        else:
+            how = f"computed, saved to {path}" if planner.warm_saved else "computed (could not save it)"
+        self.get_logger().info(f"warm-up: task-invariant IK {how} in {seconds:.2f} s")
 
     def _serve(self, req: PlanManipulation.Request, res: PlanManipulation.Response) -> PlanManipulation.Response:
         if self.planner is None:
