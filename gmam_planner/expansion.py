@@ -772,6 +772,10 @@ class Expander:
                 if carry is not None:
                     pose = wc.fk(arm, q) * carry_inv  # = object_pose_from_grasp(arm, q, carry)
                     holding[arm] = carry
+                    # fk left the arm at q: the check need not set it again
+                    if not wc.state_valid(None, pose, holding):
+                        return False
+                    continue
                 else:
                     pose = object_pose
                     if contact_at:

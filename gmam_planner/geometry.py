@@ -62,8 +62,9 @@ class Pose:
 
     @staticmethod
     def of(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> "Pose":
-        q = np.asarray(orientation, dtype=float)
-        return Pose(np.asarray(position, dtype=float), q / np.linalg.norm(q))
+        q = np.array(orientation, dtype=float)
+        q /= math.sqrt(float(q @ q))
+        return Pose(np.asarray(position, dtype=float), q)
 
     @staticmethod
     def identity() -> "Pose":
