@@ -19,12 +19,23 @@ from gmam_planner.cell import load_cell
 from gmam_planner.workcell import Workcell
 
 
+def reference_loop_seconds(n: int = 3_000_000) -> float:
+    """Seconds for a pure-Python loop of ``n`` additions: this machine's speed varies by up
+    to about 2x over a day (shared host), so every figure is printed beside it."""
+    t = time.perf_counter()
+    s = 0
+    for i in range(n):
+        s += i
+    return time.perf_counter() - t
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--params", action="append", help="cell parameters file (repeatable)")
     ap.add_argument("--n", type=int, default=20000, help="checks per measurement")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    print(f"reference: a pure-Python loop of 3M additions takes {reference_loop_seconds():.2f} s")
     for path in args.params or ["config/shelves.yaml", "config/table.yaml"]:
         t0 = time.perf_counter()
         wc = Workcell(load_cell(path, require_geometry=True))
