@@ -70,6 +70,7 @@ FINE_RESOLUTION = 0.01  # rad, collision checking step along the straight Cartes
 ANGLE_TOLERANCE = 0.1  # rad, orientation tolerance of the goal test
 RETREAT_DISTANCE = 0.08  # m, grasps are approached / left along the approach axis over this
 LIFT_HEIGHT = 0.05  # m, objects are lifted off / lowered onto surfaces vertically over this
+QUERY_IK_BRANCHES = 3  # extra IK seeds at a query pose whose first solution has no lift/retreat line
 EXTRACT_DISTANCE = 0.2  # m, ... then pulled back horizontally along a side grasp's approach axis
 CARTESIAN_STEP = 0.01  # m, IK spacing along those straight motions
 MAX_CARTESIAN_JUMP = 0.3  # rad, largest joint change between two of those IK solutions
@@ -296,18 +297,39 @@ class Expander:
             restarts = min(1, restarts)
         else:
             rng = self.rng
-        q = self.wc.ik(arm, target, rng, seed_q=seed_q, restarts=restarts)
-        if q is not None:
-            configs = {a: self.home[a] for a in self.arms}
-            holding = {arm: self.grasp_pose[grasp]}
-            for a, (g, qa) in (others or {}).items():
-                configs[a] = qa
-                holding[a] = self.grasp_pose[g]
-            configs[arm] = q
-            if not self.wc.state_valid(configs, pose, holding):
-                q = None
+        configs = {a: self.home[a] for a in self.arms}
+        holding = {arm: self.grasp_pose[grasp]}
+        for a, (g, qa) in (others or {}).items():
+            configs[a] = qa
+            holding[a] = self.grasp_pose[g]
+
+        def solve(seed: np.ndarray | None) -> np.ndarray | None:
+            q = self.wc.ik(arm, target, rng, seed_q=seed, restarts=restarts)
+            if q is not None:
+                configs[arm] = q
+                if not self.wc.state_valid(configs, pose, holding):
+                    q = None
+            return q
+
+        q = solve(seed_q)
+        if not invariant and q is not None and not self._has_lines(arm, q, grasp):
+            # The object rests at the query's poses: it is lifted off / lowered onto them and
+            # the hand backs off along the approach axis.  An IK branch without those straight
+            # lines can never be used there, so try other branches (random seeds) first.
+            first = q
+            for _ in range(QUERY_IK_BRANCHES):
+                q = solve(self.wc.sample_config(arm, rng))
+                if q is not None and self._has_lines(arm, q, grasp):
+                    break
+            else:
+                q = first
         cache[key] = q
         return q
+
+    def _has_lines(self, arm: str, q: np.ndarray, grasp: int) -> bool:
+        """The lift and retreat Cartesian lines exist from ``q`` holding with ``grasp``."""
+        return self._cartesian(arm, q, "lift", self.grasp_pose[grasp]) is not None and \
+            self._cartesian(arm, q, "retreat", None) is not None
 
     def _near_seed(self, arm: str, pose_key: PoseKey, grasp: int | None = None) -> np.ndarray:
         """An IK seed for ``arm`` at a pose: for the query's poses, its precomputed
