@@ -238,3 +238,33 @@ def test_status_codes_match_the_service():
     srv = (ROOT / "gmam_msgs_py" / "gmam_msgs" / "srv" / "PlanManipulation.srv").read_text()
     for status in Status:
         assert f"uint8 {status.name}={int(status)}" in srv
+
+
+def test_query_ik_replaces_a_branch_without_lift_and_retreat_lines(setup, monkeypatch):
+    """At the query's resting poses an IK solution whose straight lift / retreat lines do not
+    exist is useless; the expander tries other IK branches and keeps one that has them."""
+    from gmam_planner.expansion import GOAL_POSE, Deadline, Expander, Query
+
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+
+    def expander() -> Expander:
+        return Expander(cell, wc, planner.automaton, artifacts, Query(start, goal), np.random.default_rng(3),
+                        Deadline(60.0), graphs=planner.graphs, shared=planner.shared)
+
+    plain = expander()
+    arm, grasp = next((a, g) for a in cell.arms for g, q in plain.grasp_confs(a, GOAL_POSE)
+                      if Expander._has_lines(plain, a, q, g))
+    real = Expander._has_lines
+    rejected: list[np.ndarray] = []
+
+    def first_branch_lacks_lines(self, a, q, g):
+        if not rejected:
+            rejected.append(np.array(q))
+            return False
+        return real(self, a, q, g)
+
+    monkeypatch.setattr(Expander, "_has_lines", first_branch_lacks_lines)
+    q = expander()._ik(arm, GOAL_POSE, grasp, plain._near_seed(arm, GOAL_POSE, grasp))
+    assert rejected and q is not None and not np.allclose(q, rejected[0])
+    assert real(plain, arm, q, grasp)
