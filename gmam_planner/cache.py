@@ -208,6 +208,56 @@ def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None
     _fsync_dir(path.parent)
 
 
+def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: dict[str, Any]) -> tuple[Path, str]:
+    """Write one cache entry: the payload ``<stem>.<sha16>.npz`` (``arrays``), then the manifest
+    ``<stem>.json`` (``fields`` plus the payload's name, size and sha256), each atomically; the
+    manifest is the commit point.  Returns the manifest path and the payload name."""
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    payload = buf.getvalue()
+    sha = hashlib.sha256(payload).hexdigest()
+    name = f"{stem}.{sha[:16]}.npz"
+    atomic_write(root / name, lambda f: f.write(payload))
+    manifest = {"created": time.time(), **fields,
+                "payload": name, "payload_sha256": sha, "payload_bytes": len(payload)}
+    text = json.dumps(manifest, indent=1, sort_keys=True).encode()
+    mpath = root / f"{stem}.json"
+    atomic_write(mpath, lambda f: f.write(text))
+    for p in root.glob(f"{stem}.*.npz"):  # payloads the manifest no longer names
+        if p.name != name:
+            p.unlink(missing_ok=True)
+    return mpath, name
+
+
+def read_entry(mpath: Path, stem: str,
+               expected: list[tuple[str, Any, Callable[[Any], str]]]) -> tuple[dict, bytes] | str:
+    """The manifest and payload of the entry whose manifest is ``mpath`` (see write_entry), or
+    why it is unusable: unreadable, not an object, a manifest field that differs from
+    ``expected`` (field, wanted value, the reason given the value found), a bad payload name,
+    an unreadable, truncated or corrupted payload."""
+    try:
+        manifest = json.loads(mpath.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return f"manifest unreadable: {exc}"
+    if not isinstance(manifest, dict):
+        return "manifest is not a JSON object"
+    for name, want, why in expected:
+        if manifest.get(name) != want:
+            return why(manifest.get(name))
+    name = manifest.get("payload")
+    if not isinstance(name, str) or "/" in name or not name.startswith(f"{stem}."):
+        return f"bad payload name {name!r}"
+    try:
+        payload = (mpath.parent / name).read_bytes()
+    except OSError as exc:
+        return f"payload unreadable: {exc}"
+    if len(payload) != manifest.get("payload_bytes"):
+        return f"payload truncated: {len(payload)} bytes, manifest says {manifest.get('payload_bytes')}"
+    if hashlib.sha256(payload).hexdigest() != manifest.get("payload_sha256"):
+        return "payload checksum mismatch"
+    return manifest, payload
+
+
 class ArtifactCache:
     """Artifacts on disk under ``root``, one entry per :func:`cache_key`."""
 
@@ -222,27 +272,15 @@ class ArtifactCache:
     def save(self, key: str, artifacts: Artifacts) -> Path:
         """Store ``artifacts`` under ``key`` atomically; returns the manifest path."""
         self.root.mkdir(parents=True, exist_ok=True)
-        buf = io.BytesIO()
-        np.savez(buf, **artifacts_to_arrays(artifacts))
-        payload = buf.getvalue()
-        digest = hashlib.sha256(payload).hexdigest()
-        payload_name = f"{key}.{digest[:16]}.npz"
-        atomic_write(self.root / payload_name, lambda f: f.write(payload))
-        manifest = {
-            "format": CACHE_FORMAT, "key": key, "versions": versions(),
-            "payload": payload_name, "payload_sha256": digest, "payload_bytes": len(payload),
-            "cell_hash": artifacts.cell_hash, "created": time.time(),
-        }
-        text = json.dumps(manifest, indent=1, sort_keys=True).encode()
-        atomic_write(self.manifest_path(key), lambda f: f.write(text))
-        self._cleanup(key, keep=payload_name)
-        return self.manifest_path(key)
+        mpath, name = write_entry(self.root, key, artifacts_to_arrays(artifacts),
+                                  {"format": CACHE_FORMAT, "key": key, "versions": versions(),
+                                   "cell_hash": artifacts.cell_hash})
+        self._remove_stale_temps(key)
+        return mpath
 
-    def _cleanup(self, key: str, keep: str) -> None:
+    def _remove_stale_temps(self, key: str) -> None:
+        """Temp files of writers that died (older than STALE_TEMP_S)."""
         now = time.time()
-        for p in self.root.glob(f"{key}.*.npz"):
-            if p.name != keep:
-                p.unlink(missing_ok=True)
         for p in self.root.glob(f".{key}.*.tmp"):
             try:
                 if now - p.stat().st_mtime > self.STALE_TEMP_S:
@@ -261,29 +299,14 @@ class ArtifactCache:
             log.warning("artifact cache entry %s unusable (%s); it will be rebuilt", mpath, why)
             return None
 
-        try:
-            manifest = json.loads(mpath.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            return bad(f"manifest unreadable: {exc}")
-        if not isinstance(manifest, dict):
-            return bad("manifest is not a JSON object")
-        if manifest.get("format") != CACHE_FORMAT:
-            return bad(f"cache format {manifest.get('format')!r}, this build reads {CACHE_FORMAT}")
-        if manifest.get("key") != key:
-            return bad("manifest belongs to another key")
-        if manifest.get("versions") != versions():
-            return bad(f"stale: written by {manifest.get('versions')}, running {versions()}")
-        name = manifest.get("payload")
-        if not isinstance(name, str) or "/" in name or not name.startswith(key):
-            return bad(f"bad payload name {name!r}")
-        try:
-            payload = (self.root / name).read_bytes()
-        except OSError as exc:
-            return bad(f"payload unreadable: {exc}")
-        if len(payload) != manifest.get("payload_bytes"):
-            return bad(f"payload truncated: {len(payload)} bytes, manifest says {manifest.get('payload_bytes')}")
-        if hashlib.sha256(payload).hexdigest() != manifest.get("payload_sha256"):
-            return bad("payload checksum mismatch")
+        got = read_entry(mpath, key, [
+            ("format", CACHE_FORMAT, lambda v: f"cache format {v!r}, this build reads {CACHE_FORMAT}"),
+            ("key", key, lambda v: "manifest belongs to another key"),
+            ("versions", versions(), lambda v: f"stale: written by {v}, running {versions()}"),
+        ])
+        if isinstance(got, str):
+            return bad(got)
+        _, payload = got
         try:
             with np.load(io.BytesIO(payload), allow_pickle=False) as z:
                 return artifacts_from_arrays(z)
@@ -292,4 +315,4 @@ class ArtifactCache:
 
 
 __all__ = ["ArtifactCache", "CACHE_FORMAT", "artifacts_from_arrays", "artifacts_to_arrays",
-           "atomic_write", "cache_key", "versions"]
+           "atomic_write", "cache_key", "read_entry", "versions", "write_entry"]

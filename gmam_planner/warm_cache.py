@@ -37,7 +37,6 @@ import hashlib
 import io
 import json
 import logging
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from .artifacts import Artifacts
-from .cache import artifacts_to_arrays, atomic_write, versions
+from .cache import artifacts_to_arrays, read_entry, versions, write_entry
 from .geometry import Pose
 
 log = logging.getLogger(__name__)
@@ -197,24 +196,10 @@ def save(root: str | Path, key: str, artifacts: Artifacts, shared: dict[str, dic
     digest = digest or artifacts_digest(artifacts)
     stem = entry_name(key, digest)
     arrays, counts = to_arrays(shared)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    payload = buf.getvalue()
-    sha = hashlib.sha256(payload).hexdigest()
-    name = f"{stem}.{sha[:16]}.npz"
-    atomic_write(root / name, lambda f: f.write(payload))
-    manifest = {
+    mpath, _ = write_entry(root, stem, arrays, {
         "format": WARM_CACHE_FORMAT, "key": key, "versions": versions(), "settings": settings(),
-        "artifacts_digest": digest, "complete": bool(complete),
-        "payload": name, "payload_sha256": sha, "payload_bytes": len(payload), "counts": counts,
-        "created": time.time(), **(extra or {}),
-    }
-    text = json.dumps(manifest, indent=1, sort_keys=True).encode()
-    mpath = root / f"{stem}.json"
-    atomic_write(mpath, lambda f: f.write(text))
-    for p in root.glob(f"{stem}.*.npz"):  # payloads the manifest no longer names
-        if p.name != name:
-            p.unlink(missing_ok=True)
+        "artifacts_digest": digest, "complete": bool(complete), "counts": counts, **(extra or {}),
+    })
     return mpath
 
 
@@ -232,33 +217,16 @@ def load(root: str | Path, key: str, artifacts: Artifacts, digest: str | None = 
         log.warning("warm cache entry %s unusable (%s); ignoring it", mpath, why)
         return None
 
-    try:
-        manifest = json.loads(mpath.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return bad(f"manifest unreadable: {exc}")
-    if not isinstance(manifest, dict):
-        return bad("manifest is not a JSON object")
-    if manifest.get("format") != WARM_CACHE_FORMAT:
-        return bad(f"format {manifest.get('format')!r}, this build reads {WARM_CACHE_FORMAT}")
-    if manifest.get("key") != key:
-        return bad("manifest belongs to another key")
-    if manifest.get("versions") != versions():
-        return bad(f"stale: written by {manifest.get('versions')}, running {versions()}")
-    if manifest.get("settings") != settings():
-        return bad(f"stale: settings {manifest.get('settings')}, running {settings()}")
-    if manifest.get("artifacts_digest") != digest:
-        return bad("computed from other preprocessing artifacts")
-    name = manifest.get("payload")
-    if not isinstance(name, str) or "/" in name or not name.startswith(f"{stem}."):
-        return bad(f"bad payload name {name!r}")
-    try:
-        payload = (mpath.parent / name).read_bytes()
-    except OSError as exc:
-        return bad(f"payload unreadable: {exc}")
-    if len(payload) != manifest.get("payload_bytes"):
-        return bad(f"payload truncated: {len(payload)} bytes, manifest says {manifest.get('payload_bytes')}")
-    if hashlib.sha256(payload).hexdigest() != manifest.get("payload_sha256"):
-        return bad("payload checksum mismatch")
+    got = read_entry(mpath, stem, [
+        ("format", WARM_CACHE_FORMAT, lambda v: f"format {v!r}, this build reads {WARM_CACHE_FORMAT}"),
+        ("key", key, lambda v: "manifest belongs to another key"),
+        ("versions", versions(), lambda v: f"stale: written by {v}, running {versions()}"),
+        ("settings", settings(), lambda v: f"stale: settings {v}, running {settings()}"),
+        ("artifacts_digest", digest, lambda v: "computed from other preprocessing artifacts"),
+    ])
+    if isinstance(got, str):
+        return bad(got)
+    manifest, payload = got
     try:
         with np.load(io.BytesIO(payload), allow_pickle=False) as z:
             shared = from_arrays(z)
