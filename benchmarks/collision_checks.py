@@ -62,7 +62,8 @@ def main(argv: list[str] | None = None) -> None:
         home = {a: wc.home(a) for a in wc.arms}
         wc.set_configs(home)
         valid = 0
-        singles = [(wc.arms[i % len(wc.arms)], wc.sample_config(wc.arms[i % len(wc.arms)], rng)) for i in range(args.n)]
+        arms = [wc.arms[i % len(wc.arms)] for i in range(args.n)]
+        singles = [(arm, wc.sample_config(arm, rng)) for arm in arms]
         t = time.perf_counter()
         for arm, q in singles:
             valid += wc.state_valid({arm: q})

@@ -430,6 +430,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
 def fill_warm_cache(cell, artifacts, config: BenchConfig) -> dict:
     """Load or compute (and save) the warm cache once, in the parent, with a progress bar;
     returns what meta records about it."""
+    from . import warm_cache
     from .automaton import build_automaton
     from .planner import Planner
     from .workcell import Workcell
@@ -445,7 +446,7 @@ def fill_warm_cache(cell, artifacts, config: BenchConfig) -> dict:
                 bar.refresh()
             seconds = planner.warm_up(progress, cache_dir=config.cache_dir)
         path = planner.warm_cache_path(config.cache_dir)
-        counts = {k: len(planner.shared.get(k, {})) for k in ("ik", "cartesian", "handoff_pose", "grasp_confs")}
+        counts = {k: len(planner.shared.get(k, {})) for k in warm_cache.STORED}
     finally:
         wc.close()
     return {"used": True, "loaded_from_cache": planner.warm_source == "loaded", "time": seconds,
