@@ -107,5 +107,9 @@ class Pose:
         return float(np.linalg.norm(self.position - other.position))
 
     def angle(self, other: "Pose") -> float:
-        d = abs(float(np.dot(self.orientation, other.orientation)))
-        return 2.0 * float(np.arccos(min(1.0, d)))
+        # 4 atan2(|a - b|, |a + b|) (b on a's side of the double cover) is 0 for equal
+        # quaternions; the arccos of their dot product is not (about 4e-8 when |q| is 1 - eps)
+        a, b = np.asarray(self.orientation, float), np.asarray(other.orientation, float)
+        if float(np.dot(a, b)) < 0.0:
+            b = -b
+        return 4.0 * math.atan2(float(np.linalg.norm(a - b)), float(np.linalg.norm(a + b)))

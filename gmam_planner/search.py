@@ -166,14 +166,16 @@ def _reparent(o: Node, u: Node, tr) -> None:
     u.children.append(o)
 
 
-def update_cost(o: Node) -> None:
-    """Propagate o's new cost to its whole subtree."""
-    stack = [o]
+def update_cost(o: Node) -> list[Node]:
+    """Propagate o's new cost to its whole subtree; returns the subtree (o first)."""
+    stack, seen = [o], []
     while stack:
         n = stack.pop()
+        seen.append(n)
         if n.parent is not None and n.transition is not None:
             n.cost = n.parent.cost + n.transition.cost
         stack.extend(n.children)
+    return seen
 
 
 def _invalidate(node: Node) -> None:
@@ -259,9 +261,11 @@ class GmamSearch:
                         if o.serial not in in_open:
                             in_open.add(o.serial)
                             open_set.append(o)
-                        if ex.is_goal(o):
-                            goal = o
-                        update_cost(o)
+                        # o may bring back a subtree cut off by a failed verification,
+                        # and with it a goal node reached before: that counts as found
+                        for m in update_cost(o):
+                            if ex.is_goal(m) and (goal is None or m.cost < goal.cost):
+                                goal = m
                 u.expanded += 1
                 self.expansions += 1
             return solved(ex, goal, stats, t0, checks0, self.expansions)

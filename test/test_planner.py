@@ -268,3 +268,28 @@ def test_query_ik_replaces_a_branch_without_lift_and_retreat_lines(setup, monkey
     q = expander()._ik(arm, GOAL_POSE, grasp, plain._near_seed(arm, GOAL_POSE, grasp))
     assert rejected and q is not None and not np.allclose(q, rejected[0])
     assert real(plain, arm, q, grasp)
+
+
+def test_a_goal_cut_off_by_a_failed_verification_is_found_again(setup, monkeypatch):
+    """A transition that fails the final 0.01 rad verification cuts its subtree off the search
+    tree.  When the search reaches that subtree again by another transition (a regrasp into the
+    rejected grasp, say), the goal below it counts as found: the search must not go on until
+    it exhausts the space (seen on shelves query 4 of seed 0 before this was fixed)."""
+    from gmam_planner.expansion import START, Expander
+
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+    real = Expander.verify
+    rejected = []
+
+    def verify(self, node):
+        if not rejected and node.parent is not None and node.parent.state == START:
+            rejected.append((node.parent.key, node.key))  # the first plan's first grasp
+            return False
+        return real(self, node)
+
+    monkeypatch.setattr(Expander, "verify", verify)
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5))
+    assert rejected
+    assert result.status == Status.SUCCESS, result.message
+    assert not check_plan(cell, wc, planner.home, result.plan, start, goal, cell.planner.goal_tolerance)
