@@ -41,9 +41,11 @@ from typing import Any, Iterable, Sequence
 
 from .cache import atomic_write as cache_atomic_write
 from .params import ParameterError
+from .plan import METHODS
 
-METHODS = ("gmam", "random_mmp")
-METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP"}
+DEFAULT_METHODS = ("gmam", "random_mmp")
+METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP",
+                 "random_mmp_roadmap": "Random-MMP over G_MAM's roadmaps"}
 
 # Fig. 12 of the paper (350+ experiments per environment, 15 min timeout).
 PAPER_FIG12 = {
@@ -80,7 +82,7 @@ class BenchConfig:
     queries: int = 100
     seed: int = 0
     timeout: float = 60.0
-    methods: tuple[str, ...] = METHODS
+    methods: tuple[str, ...] = DEFAULT_METHODS
     jobs: int | None = None  # None = os.cpu_count()
     out: str = "bench_results"
     via_service: bool = False
@@ -525,7 +527,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
     head = ["Method"]
     for m in methods:
         head.append(f"{METHOD_LABELS[m]} (ours)")
-        if paper:
+        if paper and m in paper:
             head.append(f"{METHOD_LABELS[m]} (paper, {env})")
     rows = [("Search Time(s)", "mean_search_time", "s", False),
             ("Expansions", "mean_expansions", "", False),
@@ -545,7 +547,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
         cells = [label]
         for m in methods:
             cells.append(_fmt(summary[m][key], unit, pct))
-            if paper:
+            if paper and m in paper:
                 cells.append(_fmt(paper[m][key], unit, pct))
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Also measured (not in Fig. 12):", "",
@@ -639,6 +641,6 @@ def write_plots(doc: dict, out: Path) -> list[Path]:
     return written
 
 
-__all__ = ["BenchConfig", "METHODS", "PAPER_FIG12", "ROW_FIELDS", "SUMMARY_FIELDS", "atomic_write", "machine_info",
+__all__ = ["BenchConfig", "DEFAULT_METHODS", "METHODS", "PAPER_FIG12", "ROW_FIELDS", "SUMMARY_FIELDS", "atomic_write", "machine_info",
            "parse_methods", "plan_seed", "run_bench", "success_curve", "summarize", "summary_markdown",
            "validate", "write_outputs", "write_plots"]

@@ -33,7 +33,9 @@ new (never tried from that node) candidates per edge with the seeded generator, 
 expansions of a node discover new children.
 
 :meth:`Expander.find_path` plans the arms that move one after another on their PRM*
-roadmaps (:meth:`RoadmapGraph.path`), checking every roadmap edge ONLINE at ``resolution``
+roadmaps (:meth:`RoadmapGraph.path`; where a roadmap finds no route for a transition at the
+query's own start or goal pose, the ``fallback`` RRT-Connect planner is tried: those IK
+configurations are not roadmap vertices), checking every roadmap edge ONLINE at ``resolution``
 (0.05 rad) with :meth:`Workcell.state_valid` against the other arms (standing still) and the
 object (resting, held still by others, or carried by the moving arm).  The moving arm's hand
 may touch the object only at a grasp configuration it holds the object in.  Costs are
@@ -80,6 +82,23 @@ MAX_CARTESIAN_JUMP = 0.3  # rad, largest joint change between two of those IK so
 PoseKey = tuple
 START_POSE: PoseKey = ("start",)
 GOAL_POSE: PoseKey = ("goal",)
+
+
+MOTION_CACHE_ENTRIES = 100_000  # about 3 KB each (measured on shelves): bounds a long-running node
+
+
+class BoundedCache(dict):
+    """A dict that forgets its oldest entries beyond ``max_entries``.  For memoised results
+    that are pure functions of their key: dropping one only costs recomputing it."""
+
+    def __init__(self, max_entries: int):
+        super().__init__()
+        self.max_entries = int(max_entries)
+
+    def __setitem__(self, key, value) -> None:
+        super().__setitem__(key, value)
+        while len(self) > self.max_entries:
+            del self[next(iter(self))]
 
 
 class SearchTimeout(Exception):
@@ -177,7 +196,8 @@ class Expander:
                  rng: np.random.Generator, deadline: Deadline, per_edge: int = 2,
                  resolution: float = RESOLUTION, ik_restarts: int = 4,
                  graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100,
-                 shared: dict | None = None, query_ik_restarts: int | None = None):
+                 shared: dict | None = None, query_ik_restarts: int | None = None,
+                 motion_planner: str = "roadmap", fallback: dict | None = None):
         self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
@@ -186,6 +206,15 @@ class Expander:
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in self.arms}
         self.graphs = graphs if graphs is not None else {a: RoadmapGraph(artifacts.roadmaps[a]) for a in self.arms}
+        # names what ``graphs`` holds ("roadmap", or e.g. "rrt:<seed>:<samples>" for the
+        # sampling planner): part of the shared motion cache's key, so methods share no motions
+        self.motion_planner = motion_planner
+        # per-arm sampling planners (RRTConnect) tried when ``graphs`` finds no route for a
+        # transition at the query's own start or goal pose: its IK configurations are not
+        # roadmap vertices and can lie where no roadmap vertex is in straight reach
+        self.fallback = fallback
+        self._fallback_on = False
+        self.fallback_routes = 0
         self.vmax = {a: workcell.velocity_limits(a) for a in self.arms}
         self.vmax_all = workcell_vmax(workcell, self.arms)
         self.grasp_pose = {g.index: g.gripper_in_object for g in artifacts.grasps}
@@ -219,7 +248,7 @@ class Expander:
         self._grasp_shared: dict[tuple, list[tuple[int, np.ndarray]]] = shared.setdefault("grasp_confs", {})
         self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
         # one arm's motion (Find_Path's unit) by its whole geometry: see find_path's run()
-        self._motion_cache: dict[tuple, tuple] = shared.setdefault("motion", {})
+        self._motion_cache: dict[tuple, tuple] = shared.setdefault("motion", BoundedCache(MOTION_CACHE_ENTRIES))
         self.motion_cache_hits = 0
         self.fine_replans = 0
         self._fine_mode = False
@@ -871,7 +900,7 @@ class Expander:
             still = {a: self.grasp_pose[g] for a, g in holding.items() if a != arm}
             # The outcome is a deterministic function of this geometry (no generator is used
             # by the Cartesian lines or the roadmap query), so it is memoised across queries.
-            key = (self._fine_mode, arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
+            key = (self.motion_planner + ("+fallback" if self._fallback_on else ""), self._fine_mode, arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
                    _pkey(carry) if carry is not None else None, _pkey(obj_pose) if carry is None else None,
                    tuple((a, _qkey(fixed[a])) for a in sorted(fixed)),
                    tuple((a, _pkey(still[a])) for a in sorted(still)),
@@ -898,6 +927,8 @@ class Expander:
             current[arm] = np.asarray(q_goal, float).copy()
             return True
 
+        self._fallback_on = self.fallback is not None and (
+            parent.pose_key in (START_POSE, GOAL_POSE) or child.pose_key in (START_POSE, GOAL_POSE))
         resting_parent = parent.pose_key[0] != "handoff"  # the object sits on a surface
         resting_child = child.pose_key[0] != "handoff"
 
@@ -957,18 +988,30 @@ class Expander:
             for qa, qb in zip(pieces[:-1], pieces[1:]):
                 if not fine(qa, qb):
                     return None, f"{name} collision"
-        graph = self.graphs[arm]
-        mid = graph.path(head[-1], tail[0], ev, connect_k=self.connect_k, max_replans=self.max_replans)
-        if mid is not None and self._fine_mode and not all(fine(qa, qb) for qa, qb in zip(mid[:-1], mid[1:])):
-            # the route found at the coarse step grazes something between its samples (the
-            # final plans are re-checked at 0.01 rad): query again with edges accepted only
-            # when they pass both steps (coarse first: most invalid edges are rejected there)
-            self.fine_replans += 1
-            mid = graph.path(head[-1], tail[0], lambda qa, qb: ev(qa, qb) and fine(qa, qb),
-                             connect_k=self.connect_k, max_replans=self.max_replans)
+        mid = self._route(self.graphs[arm], head[-1], tail[0], ev, fine)
+        if mid is None and self._fallback_on:
+            mid = self._route(self.fallback[arm], head[-1], tail[0], ev, fine)
+            self.fallback_routes += mid is not None
         if mid is None:
             return None, "roadmap" + (" carrying" if carry is not None else "")
         return list(head) + list(mid[1:]) + list(tail[1:]), None
+
+    def _route(self, planner, qa: np.ndarray, qb: np.ndarray, ev, fine) -> list[np.ndarray] | None:
+        """``planner.path`` (a roadmap or a sampling planner) from ``qa`` to ``qb`` with the
+        search's checker ``ev``; while verifying (fine mode) also passing ``fine``."""
+        mid = planner.path(qa, qb, ev, connect_k=self.connect_k, max_replans=self.max_replans)
+        if mid is None or not self._fine_mode:
+            return mid
+        both = lambda a, b: ev(a, b) and fine(a, b)  # noqa: E731  (coarse first: cheaper rejections)
+        if not all(fine(a, b) for a, b in zip(mid[:-1], mid[1:])):
+            # the route found at the coarse step grazes something between its samples (the
+            # final plans are re-checked at 0.01 rad): query again with edges accepted only
+            # when they pass both steps
+            self.fine_replans += 1
+            mid = planner.path(qa, qb, both, connect_k=self.connect_k, max_replans=self.max_replans)
+        if mid is not None and hasattr(planner, "shortcut"):
+            mid = planner.shortcut(mid, both)  # a sampling planner's routes, in the returned plan only
+        return mid
 
     def _cartesian(self, arm: str, q0: np.ndarray, kind: str, carry: Pose | None) -> list[np.ndarray] | None:
         """Joint waypoints of a short straight Cartesian motion starting at ``q0`` (cached):
@@ -1029,5 +1072,5 @@ class Expander:
         return t
 
 
-__all__ = ["ANGLE_TOLERANCE", "Candidate", "Deadline", "Expander", "GOAL", "GOAL_POSE", "Node", "Query",
+__all__ = ["ANGLE_TOLERANCE", "BoundedCache", "Candidate", "Deadline", "Expander", "GOAL", "GOAL_POSE", "Node", "Query",
            "RESOLUTION", "START", "START_POSE", "SearchTimeout", "Transition"]

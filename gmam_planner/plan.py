@@ -13,6 +13,9 @@ import numpy as np
 from .geometry import Pose
 
 TRANSITION_KINDS = ("move", "transfer", "regrasp", "handoff")
+# the planning methods a request may name: G_MAM search; Random-MMP with a sampling-based
+# single-mode planner (RRT-Connect); Random-MMP over G_MAM's PRM* roadmaps (an ablation)
+METHODS = ("gmam", "random_mmp", "random_mmp_roadmap")
 
 
 @dataclass

@@ -6,7 +6,8 @@ input makes :meth:`Planner.plan` raise (unexpected failures come back as INTERNA
 
 Validation, in order, each message naming the field:
 
-* ``method``: "" (= gmam), "gmam" or "random_mmp";
+* ``method``: "" (= gmam), "gmam", "random_mmp" (Random-MMP, single-mode motions by
+  RRT-Connect) or "random_mmp_roadmap" (Random-MMP's tree over G_MAM's roadmaps, an ablation);
 * ``timeout``: finite and >= 0 (0 = the cell's ``planner.timeout``);
 * ``goal_tolerance``: finite and >= 0 (0 = the cell's ``planner.goal_tolerance``);
 * ``object_start`` / ``object_goal``: finite numbers, a unit quaternion (|1 - |q|| <= 1e-3),
@@ -35,14 +36,15 @@ from .cache import cache_key
 from .cell import Cell, expand_path
 from .expansion import GOAL_POSE, START_POSE, Deadline, Expander, Query, SearchTimeout
 from .geometry import Pose, quat_to_matrix
-from .plan import Plan, PlanStatistics, Trajectory
+from .plan import METHODS, Plan, PlanStatistics, Trajectory
 from .roadmap import RoadmapGraph
+from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
 from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
 from .timing import workcell_joint_names
 
-METHODS = ("gmam", "random_mmp")
 QUATERNION_TOLERANCE = 1e-3
 REST_HEIGHT_TOLERANCE = 0.01  # m, bottom face vs (surface top + 2 mm)
+FALLBACK_SAMPLES = 500  # RRT-Connect budget where the roadmap fails at the query's poses
 REST_GAP = 0.002  # stable poses sit 2 mm above their surface
 UPRIGHT_TOLERANCE = 0.05  # rad, object z axis vs vertical
 
@@ -90,10 +92,14 @@ class RequestError(ValueError):
 
 class Planner:
     def __init__(self, cell: Cell, workcell, automaton: Automaton, artifacts: Artifacts,
-                 per_edge: int = 2, goal_bias: float = 0.1):
+                 per_edge: int = 2, goal_bias: float = 0.1, rrt_samples: int = RRT_SAMPLES):
         self.cell, self.wc, self.automaton, self.artifacts = cell, workcell, automaton, artifacts
-        self.per_edge, self.goal_bias = per_edge, goal_bias
+        self.per_edge, self.goal_bias, self.rrt_samples = per_edge, goal_bias, rrt_samples
         self.graphs = {a: RoadmapGraph(artifacts.roadmaps[a]) for a in cell.arms}
+        # RRT-Connect where the roadmap finds no route at the query's own poses (Expander);
+        # seeded by the cell, so its routes, like the roadmap's, are the same in every query
+        self.fallback = {a: RRTConnect(a, *workcell.limits(a), seed=cell.preprocessing.seed, samples=FALLBACK_SAMPLES)
+                         for a in cell.arms}
         # the home configurations the roadmaps were built with
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in cell.arms}
         # Random-MMP explores the full set of transitions: complete SIGs, no pruning.
@@ -288,10 +294,15 @@ class Planner:
         goal = self._check_pose("object_goal", req.object_goal)
         rng = np.random.default_rng(seed % (2 ** 63))
         automaton = self.automaton if method == "gmam" else self.full_automaton
+        graphs, motion_planner, fallback = self.graphs, "roadmap", self.fallback
+        if method == "random_mmp":
+            graphs = {a: RRTConnect(a, *self.wc.limits(a), seed=seed, samples=self.rrt_samples) for a in self.cell.arms}
+            motion_planner, fallback = f"rrt:{seed}:{self.rrt_samples}", None
         ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
-                      graphs=self.graphs, shared=self.shared,
-                      query_ik_restarts=self.cell.preprocessing.ik_restarts)
+                      graphs=graphs, shared=self.shared,
+                      query_ik_restarts=self.cell.preprocessing.ik_restarts, motion_planner=motion_planner,
+                      fallback=fallback)
         start_sets = ex.reachable_sets(START_POSE)
         if not start_sets:
             return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "
@@ -306,7 +317,7 @@ class Planner:
             search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets))
         else:
             from .random_mmp import RandomMMP
-            search = RandomMMP(ex, goal_bias=self.goal_bias)
+            search = RandomMMP(ex, goal_bias=self.goal_bias, method=method)
         result = search.run()
         status = {SEARCH_SUCCESS: Status.SUCCESS, SEARCH_TIMEOUT: Status.TIMEOUT,
                   EXHAUSTED: Status.UNREACHABLE}.get(result.status, Status.INTERNAL_ERROR)

@@ -11,6 +11,10 @@ What follows the original
   transition (carry the object to the goal pose, or release it there) from a random tree node
   that offers one.
 * No heuristic, no cost-based rewiring: the first path that reaches the goal is returned.
+* Method ``random_mmp``: every single-mode motion is planned from scratch by a sampling-based
+  planner (:class:`~gmam_planner.rrt.RRTConnect`, seeded by the request's seed), with no
+  precomputed roadmap, and the motions of the returned path are shortcut
+  (:meth:`RRTConnect.shortcut`), as the original post-processes its paths.
 
 What differs (so that the comparison isolates the search, as in the paper's evaluation)
 ---------------------------------------------------------------------------------------
@@ -19,14 +23,17 @@ What differs (so that the comparison isolates the search, as in the paper's eval
   offered; the exhaustive "any subset grasps" graph is not used because with a fixed k the
   other subsets cannot carry the object anyway.
 * Transition configurations come from the SAME precomputed stable poses, handoffs and grasps
-  as G_MAM (plus online IK for the query's poses and held grasps), and single-mode paths from
-  the SAME per-arm roadmaps with the SAME online collision checks (:mod:`expansion`).  The
-  original samples transition configurations and plans with a fresh sampling-based planner
-  per mode.  Consequence: handoff states whose SIG_h edge is absent have no precomputed
-  handoff poses, so those modes offer no transitions here.
-* The original's post-processing (shortcutting) is not applied, as for G_MAM.
+  as G_MAM (plus online IK for the query's poses and held grasps), with the SAME online
+  collision checks and straight approach / retreat / lift lines (:mod:`expansion`).  The
+  original samples transition configurations online.  Consequence: handoff states whose
+  SIG_h edge is absent have no precomputed handoff poses, so those modes offer no
+  transitions here.
+* Method ``random_mmp_roadmap`` (an ablation): the same tree, with single-mode paths from
+  G_MAM's own per-arm PRM* roadmaps (and its RRT-Connect fallback at the query's poses)
+  instead of RRT-Connect, as G_MAM plans them.  It shows how much
+  of G_MAM's advantage comes from its search rather than from its roadmaps.
 * As for G_MAM, the transitions of a path that reaches the goal are re-planned with their
-  roadmap routes checked at 0.01 rad (:meth:`Expander.verify`) before it is returned.
+  routes checked at 0.01 rad (:meth:`Expander.verify`) before it is returned.
 """
 from __future__ import annotations
 
@@ -40,10 +47,10 @@ from .search import EXHAUSTED, TIMEOUT, SearchResult, solved, verify_chain
 
 
 class RandomMMP:
-    method = "random_mmp"
-
-    def __init__(self, expander: Expander, goal_bias: float = 0.1, max_iterations: int | None = None):
+    def __init__(self, expander: Expander, goal_bias: float = 0.1, max_iterations: int | None = None,
+                 method: str = "random_mmp"):
         self.ex, self.goal_bias, self.max_iterations = expander, goal_bias, max_iterations
+        self.method = method
         self.iterations = 0
 
     def _goal_candidates(self, n: Node):

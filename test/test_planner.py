@@ -166,19 +166,24 @@ def test_warm_started_plan_is_the_cold_plan(setup, gmam_result):
     assert again.plan.statistics.expansions == cold.plan.statistics.expansions
 
 
-def test_random_mmp_solves_a_shelves_query(setup):
+@pytest.mark.parametrize("method", ["random_mmp", "random_mmp_roadmap"])
+def test_random_mmp_solves_a_shelves_query(setup, method):
+    """Random-MMP with RRT-Connect motions, and over the PRM* roadmaps: both give plans that
+    pass the independent check, and the same request and seed give the same plan."""
     cell, wc, artifacts, planner, queries = setup
     start, goal = queries[0]
-    result = planner.plan(PlanningRequest(start, goal, 0.0, "random_mmp", TIMEOUT, 5))
+    result = planner.plan(PlanningRequest(start, goal, 0.0, method, TIMEOUT, 5))
     assert result.status == Status.SUCCESS, result.message
-    assert result.plan.statistics.method == "random_mmp"
+    assert result.plan.statistics.method == method
     assert not check_plan(cell, wc, planner.home, result.plan, start, goal, cell.planner.goal_tolerance)
+    again = planner.plan(PlanningRequest(start, goal, 0.0, method, TIMEOUT, 5))
+    assert np.array_equal(again.plan.trajectory.positions, result.plan.trajectory.positions)
 
 
 def test_timeout_returns_promptly(setup):
     cell, wc, artifacts, planner, queries = setup
     start, goal = queries[1]
-    for method in ("gmam", "random_mmp"):
+    for method in ("gmam", "random_mmp", "random_mmp_roadmap"):
         t0 = time.monotonic()
         result = planner.plan(PlanningRequest(start, goal, 0.0, method, 0.3, 1))
         elapsed = time.monotonic() - t0
@@ -293,3 +298,32 @@ def test_a_goal_cut_off_by_a_failed_verification_is_found_again(setup, monkeypat
     assert rejected
     assert result.status == Status.SUCCESS, result.message
     assert not check_plan(cell, wc, planner.home, result.plan, start, goal, cell.planner.goal_tolerance)
+
+
+# Shelves query 49 of `gmam queries --seed 0` (rounded): every IK grasp of the start pose lies
+# where no straight edge reaches the left arm's roadmap, so only the fallback planner connects it
+FALLBACK_QUERY = ([0.497890453442, 1.1473039844, 1.122, 0.0, 0.0, 0.819983729908, 0.572386829589],
+                  [0.386536026138, -0.93430333375, 0.772, 0.0, 0.0, 0.999944880519, 0.010499329679])
+
+
+def test_the_fallback_planner_connects_query_poses_the_roadmap_cannot(setup, monkeypatch):
+    """G_MAM plans on the PRM* roadmaps; where they find no route for a transition at the
+    query's own start or goal pose, RRT-Connect is tried (Planner.fallback).  Without it this
+    query has no plan at all."""
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = (Pose(np.array(p[:3]), np.array(p[3:])) for p in FALLBACK_QUERY)
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 49))
+    assert result.status == Status.SUCCESS, result.message
+    assert not check_plan(cell, wc, planner.home, result.plan, start, goal, cell.planner.goal_tolerance)
+    monkeypatch.setattr(planner, "fallback", None)
+    without = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 49))
+    assert without.status == Status.UNREACHABLE, without.message
+
+
+def test_the_motion_cache_forgets_its_oldest_entries():
+    from gmam_planner.expansion import BoundedCache
+
+    cache = BoundedCache(3)
+    for i in range(5):
+        cache[i] = str(i)
+    assert list(cache) == [2, 3, 4] and cache[4] == "4"
