@@ -46,6 +46,7 @@ from .plan import METHODS
 DEFAULT_METHODS = ("gmam", "random_mmp")
 METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP",
                  "random_mmp_roadmap": "Random-MMP over G_MAM's roadmaps"}
+PLOT_LABELS = {**METHOD_LABELS, "random_mmp_roadmap": "Random-MMP\n(G_MAM's roadmaps)"}  # fits a tick
 
 # Fig. 12 of the paper (350+ experiments per environment, 15 min timeout).
 PAPER_FIG12 = {
@@ -592,7 +593,7 @@ def write_plots(doc: dict, out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
     meta, rows = doc["meta"], doc["rows"]
     methods, timeout = meta["methods"], meta["timeout"]
-    labels = [METHOD_LABELS[m] for m in methods]
+    labels = [PLOT_LABELS[m] for m in methods]
     written = []
 
     def save(fig, name: str) -> None:
