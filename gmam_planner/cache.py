@@ -229,12 +229,12 @@ def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: di
     return mpath, name
 
 
-def read_entry(mpath: Path, stem: str,
-               expected: list[tuple[str, Any, Callable[[Any], str]]]) -> tuple[dict, bytes] | str:
-    """The manifest and payload of the entry whose manifest is ``mpath`` (see write_entry), or
-    why it is unusable: unreadable, not an object, a manifest field that differs from
-    ``expected`` (field, wanted value, the reason given the value found), a bad payload name,
-    an unreadable, truncated or corrupted payload."""
+def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[Any], str]]],
+               decode: Callable[[Any], Any]) -> tuple[dict, Any] | str:
+    """The manifest and ``decode(npz)`` of the payload of the entry whose manifest is ``mpath``
+    (see write_entry), or why it is unusable: unreadable, not an object, a manifest field that
+    differs from ``expected`` (field, wanted value, the reason given the value found), a bad
+    payload name, an unreadable, truncated or corrupted payload, one that does not decode."""
     try:
         manifest = json.loads(mpath.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -255,7 +255,11 @@ def read_entry(mpath: Path, stem: str,
         return f"payload truncated: {len(payload)} bytes, manifest says {manifest.get('payload_bytes')}"
     if hashlib.sha256(payload).hexdigest() != manifest.get("payload_sha256"):
         return "payload checksum mismatch"
-    return manifest, payload
+    try:
+        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+            return manifest, decode(z)
+    except Exception as exc:  # noqa: BLE001 - malformed structure despite a matching checksum
+        return f"payload does not decode: {type(exc).__name__}: {exc}"
 
 
 class ArtifactCache:
@@ -303,15 +307,8 @@ class ArtifactCache:
             ("format", CACHE_FORMAT, lambda v: f"cache format {v!r}, this build reads {CACHE_FORMAT}"),
             ("key", key, lambda v: "manifest belongs to another key"),
             ("versions", versions(), lambda v: f"stale: written by {v}, running {versions()}"),
-        ])
-        if isinstance(got, str):
-            return bad(got)
-        _, payload = got
-        try:
-            with np.load(io.BytesIO(payload), allow_pickle=False) as z:
-                return artifacts_from_arrays(z)
-        except Exception as exc:  # malformed structure despite a matching checksum
-            return bad(f"payload does not decode: {type(exc).__name__}: {exc}")
+        ], artifacts_from_arrays)
+        return bad(got) if isinstance(got, str) else got[1]
 
 
 __all__ = ["ArtifactCache", "CACHE_FORMAT", "artifacts_from_arrays", "artifacts_to_arrays",

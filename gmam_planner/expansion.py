@@ -197,7 +197,7 @@ class Expander:
                  resolution: float = RESOLUTION, ik_restarts: int = 4,
                  graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100,
                  shared: dict | None = None, query_ik_restarts: int | None = None,
-                 motion_planner: str = "roadmap", fallback: dict | None = None):
+                 fallback: dict | None = None):
         self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
@@ -206,15 +206,11 @@ class Expander:
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in self.arms}
         self.graphs = graphs if graphs is not None else {a: RoadmapGraph(artifacts.roadmaps[a]) for a in self.arms}
-        # names what ``graphs`` holds ("roadmap", or e.g. "rrt:<seed>:<samples>" for the
-        # sampling planner): part of the shared motion cache's key, so methods share no motions
-        self.motion_planner = motion_planner
         # per-arm sampling planners (RRTConnect) tried when ``graphs`` finds no route for a
         # transition at the query's own start or goal pose: its IK configurations are not
         # roadmap vertices and can lie where no roadmap vertex is in straight reach
         self.fallback = fallback
         self._fallback_on = False
-        self.fallback_routes = 0
         self.vmax = {a: workcell.velocity_limits(a) for a in self.arms}
         self.vmax_all = workcell_vmax(workcell, self.arms)
         self.grasp_pose = {g.index: g.gripper_in_object for g in artifacts.grasps}
@@ -900,7 +896,9 @@ class Expander:
             still = {a: self.grasp_pose[g] for a, g in holding.items() if a != arm}
             # The outcome is a deterministic function of this geometry (no generator is used
             # by the Cartesian lines or the roadmap query), so it is memoised across queries.
-            key = (self.motion_planner + ("+fallback" if self._fallback_on else ""), self._fine_mode, arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
+            # the planners' cache tags keep motions of different planners (methods) apart
+            tag = self.graphs[arm].cache_tag + ("+" + self.fallback[arm].cache_tag if self._fallback_on else "")
+            key = (tag, self._fine_mode, arm, _qkey(current[arm]), _qkey(q_goal), prefix, suffix,
                    _pkey(carry) if carry is not None else None, _pkey(obj_pose) if carry is None else None,
                    tuple((a, _qkey(fixed[a])) for a in sorted(fixed)),
                    tuple((a, _pkey(still[a])) for a in sorted(still)),
@@ -991,7 +989,6 @@ class Expander:
         mid = self._route(self.graphs[arm], head[-1], tail[0], ev, fine)
         if mid is None and self._fallback_on:
             mid = self._route(self.fallback[arm], head[-1], tail[0], ev, fine)
-            self.fallback_routes += mid is not None
         if mid is None:
             return None, "roadmap" + (" carrying" if carry is not None else "")
         return list(head) + list(mid[1:]) + list(tail[1:]), None

@@ -294,15 +294,14 @@ class Planner:
         goal = self._check_pose("object_goal", req.object_goal)
         rng = np.random.default_rng(seed % (2 ** 63))
         automaton = self.automaton if method == "gmam" else self.full_automaton
-        graphs, motion_planner, fallback = self.graphs, "roadmap", self.fallback
+        graphs, fallback = self.graphs, self.fallback
         if method == "random_mmp":
             graphs = {a: RRTConnect(a, *self.wc.limits(a), seed=seed, samples=self.rrt_samples) for a in self.cell.arms}
-            motion_planner, fallback = f"rrt:{seed}:{self.rrt_samples}", None
+            fallback = None
         ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
                       graphs=graphs, shared=self.shared,
-                      query_ik_restarts=self.cell.preprocessing.ik_restarts, motion_planner=motion_planner,
-                      fallback=fallback)
+                      query_ik_restarts=self.cell.preprocessing.ik_restarts, fallback=fallback)
         start_sets = ex.reachable_sets(START_POSE)
         if not start_sets:
             return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "

@@ -162,6 +162,8 @@ def build_roadmap(arm: str, joint_names: Sequence[str], lo: np.ndarray, hi: np.n
 class RoadmapGraph:
     """Query-time view of a :class:`Roadmap`: adjacency lists and numpy nearest neighbours."""
 
+    cache_tag = "roadmap"  # queries depend only on the roadmap (one per arm) and their arguments
+
     def __init__(self, roadmap: Roadmap):
         self.roadmap = roadmap
         self.vertices = np.asarray(roadmap.vertices, dtype=float)

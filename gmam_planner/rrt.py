@@ -72,6 +72,11 @@ class RRTConnect:
         self.queries = 0
         self.failures = 0
 
+    @property
+    def cache_tag(self) -> str:
+        """What, besides its arguments, a query's result depends on (memoised motions' keys)."""
+        return f"rrt:{self.seed}:{self.samples}:{self.range!r}"
+
     def _rng(self, qs: np.ndarray, qg: np.ndarray) -> np.random.Generator:
         return np.random.default_rng([self.seed & 0xFFFFFFFF, zlib.crc32(qs.tobytes() + qg.tobytes())])
 

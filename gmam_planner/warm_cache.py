@@ -34,7 +34,6 @@ with a warning saying why, for a missing, unreadable, truncated, corrupted or st
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import logging
 from dataclasses import dataclass, field
@@ -223,15 +222,10 @@ def load(root: str | Path, key: str, artifacts: Artifacts, digest: str | None = 
         ("versions", versions(), lambda v: f"stale: written by {v}, running {versions()}"),
         ("settings", settings(), lambda v: f"stale: settings {v}, running {settings()}"),
         ("artifacts_digest", digest, lambda v: "computed from other preprocessing artifacts"),
-    ])
+    ], from_arrays)
     if isinstance(got, str):
         return bad(got)
-    manifest, payload = got
-    try:
-        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
-            shared = from_arrays(z)
-    except Exception as exc:  # noqa: BLE001 - malformed structure despite a matching checksum
-        return bad(f"payload does not decode: {type(exc).__name__}: {exc}")
+    manifest, shared = got
     return WarmCache(shared, bool(manifest.get("complete")), manifest)
 
 
