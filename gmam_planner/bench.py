@@ -179,6 +179,9 @@ def summarize(rows: list[dict], methods: Sequence[str] | None = None) -> dict:
             "timeouts": sum(bool(r["timed_out"]) for r in mine),
             "solved_by_all": len(solved_by_all),
         }
+        if all(r.get("found_path_duration") is not None for r in common) and common:
+            s["mean_found_path_duration"] = _mean([r["found_path_duration"] for r in common])
+            s["mean_found_transitions"] = _mean([r["found_transitions"] for r in common])
         if any("service_time" in r for r in mine):
             s["mean_service_overhead"] = _mean([r["service_time"] - r["search_time"] for r in common])
         out[m] = s
@@ -206,6 +209,12 @@ def _row(query: int, method: str, seed: int, code: int, message: str, stats, wal
            "transitions": int(stats.transitions) if success else None,
            "collision_checks": int(stats.collision_checks) if done else None,
            "wall_time": wall, "plan_seed": seed}
+    # the plan as the search found it, before mode-level shortcutting (not in the service's
+    # PlanStatistics message: None through --via-service)
+    found = success and getattr(stats, "found_transitions", 0) > 0
+    row["found_path_duration"] = float(stats.found_path_duration) if found else None
+    row["found_transitions"] = int(stats.found_transitions) if found else None
+    row["shortcuts"] = int(stats.shortcuts) if found else None
     return row
 
 
@@ -556,6 +565,11 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
     extra = [("Median search time (s)", lambda s: _fmt(s["median_search_time"], "s")),
              ("Success rate (all queries)", lambda s: _fmt(s["success_rate"], pct=True)),
              ("Solved / timeouts / queries", lambda s: f"{s['solved']} / {s['timeouts']} / {s['queries']}")]
+    if any("mean_found_path_duration" in summary[m] for m in methods):
+        extra.append(("Path before mode-level shortcutting (s)",
+                      lambda s: _fmt(s.get("mean_found_path_duration"), "s")))
+        extra.append(("Transitions before mode-level shortcutting",
+                      lambda s: _fmt(s.get("mean_found_transitions"))))
     if "mean_service_overhead" in any_method:
         extra.append(("Mean service overhead (s)", lambda s: _fmt(s.get("mean_service_overhead"), "s")))
     for label, f in extra:

@@ -197,7 +197,7 @@ class Expander:
                  resolution: float = RESOLUTION, ik_restarts: int = 4,
                  graphs: dict[str, RoadmapGraph] | None = None, connect_k: int = 15, max_replans: int = 100,
                  shared: dict | None = None, query_ik_restarts: int | None = None,
-                 fallback: dict | None = None):
+                 fallback: dict | None = None, prefer_goal_grasps: bool = False):
         self.cell, self.wc, self.aut, self.art, self.query = cell, workcell, automaton, artifacts, query
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
@@ -211,6 +211,10 @@ class Expander:
         # roadmap vertices and can lie where no roadmap vertex is in straight reach
         self.fallback = fallback
         self._fallback_on = False
+        # G_MAM's candidate order: among the non-goal candidates, those whose new grasps can
+        # also hold the object at the goal pose come first (an arm that takes the object with
+        # a grasp the goal does not admit has to regrasp it somewhere on the way)
+        self.prefer_goal_grasps = prefer_goal_grasps
         self.vmax = {a: workcell.velocity_limits(a) for a in self.arms}
         self.vmax_all = workcell_vmax(workcell, self.arms)
         self.grasp_pose = {g.index: g.gripper_in_object for g in artifacts.grasps}
@@ -466,17 +470,43 @@ class Expander:
             (arm,) = arm_set
             _, i, carrier, gc = pose_key
             h = self.handoffs[i]
-            if arm != carrier and not (gc == self._handoff_grasp_of(h, carrier)
-                                       and any(ag.arm == arm for ag in (*h.first, *h.second))):
+            precomputed = gc == self._handoff_grasp_of(h, carrier) and any(
+                ag.arm == arm for ag in (*h.first, *h.second))
+            # with prefer_goal_grasps, a precomputed receiving grasp the goal does not admit
+            # gives way to one it admits (IK at the handoff pose), when there is one
+            goal_ik = precomputed and self.prefer_goal_grasps and \
+                self._handoff_grasp_of(h, arm) not in self.goal_grasps(arm)
+            if arm != carrier and (not precomputed or goal_ik):
                 grasps = sorted(self.grasp_pose)
-                order = [grasps[j] for j in self.rng.permutation(len(grasps))]
+                order = self._goal_grasps_first(arm, [grasps[j] for j in self.rng.permutation(len(grasps))])
+                if goal_ik:
+                    order = [g for g in order if g in self.goal_grasps(arm)]
                 found = self._family_ik(arm, pose_key, {carrier: (gc, self._handoff_q(h, carrier))},
                                         exclude={gc}, limit=1, order=order)
-                return {arm: found[0]} if found else None
+                if found or not precomputed:
+                    return {arm: found[0]} if found else None
         options = self.set_grasp_options(arm_set, pose_key)
         if not options:
             return None
-        return options[int(self.rng.integers(len(options)))]
+        pick = options[int(self.rng.integers(len(options)))]
+        if self.prefer_goal_grasps and not self._goal_compatible({a: g for a, (g, _) in pick.items()}):
+            good = [o for o in options if self._goal_compatible({a: g for a, (g, _) in o.items()})]
+            if good:
+                pick = good[int(self.rng.integers(len(good)))]
+        return pick
+
+    def goal_grasps(self, arm: str) -> set[int]:
+        """The grasps with which ``arm`` can hold the object at the goal pose."""
+        return {g for g, _ in self.grasp_confs(arm, GOAL_POSE)}
+
+    def _goal_compatible(self, holding: dict[str, int]) -> bool:
+        return bool(holding) and all(g in self.goal_grasps(a) for a, g in holding.items())
+
+    def _goal_grasps_first(self, arm: str, order: list[int]) -> list[int]:
+        if not self.prefer_goal_grasps:
+            return order
+        good = self.goal_grasps(arm)
+        return [g for g in order if g in good] + [g for g in order if g not in good]
 
     def set_grasp_options(self, arm_set: ArmSet, pose_key: PoseKey) -> list[dict[str, tuple[int, np.ndarray]]]:
         """Every combination of one grasp configuration per arm of ``arm_set`` at a pose."""
@@ -763,11 +793,16 @@ class Expander:
 
     def ordered_candidates(self, n: Node, edge_type: str, edge: Edge | None) -> list[Candidate]:
         """Untried candidates of one edge: goal-directed ones (release at the goal, transfer to
-        the goal) first, the rest shuffled with the seeded generator."""
+        the goal) first, the rest shuffled with the seeded generator (with
+        ``prefer_goal_grasps``, those whose grasps the goal admits before the others)."""
         cands = [c for c in self.candidates(n, edge_type, edge) if c.descriptor not in n.tried]
         first = [c for c in cands if c.to_state == GOAL or c.pose_key == GOAL_POSE]
         rest = [c for c in cands if not (c.to_state == GOAL or c.pose_key == GOAL_POSE)]
-        return first + [rest[i] for i in self.rng.permutation(len(rest))]
+        rest = [rest[i] for i in self.rng.permutation(len(rest))]
+        if self.prefer_goal_grasps:
+            good = [c for c in rest if self._goal_compatible(c.holding)]
+            rest = good + [c for c in rest if not self._goal_compatible(c.holding)]
+        return first + rest
 
     def sample(self, n: Node, ordered: Iterable[Candidate], count: int) -> list[tuple[Node, Candidate]]:
         """Resolve candidates in order until ``count`` children are found; each one tried

@@ -64,6 +64,10 @@ class PlanStatistics:
     path_duration: float = 0.0
     collision_checks: int = 0
     method: str = "gmam"
+    # the plan as the search found it, before mode-level shortcutting (gmam_planner.shortcut)
+    found_transitions: int = 0
+    found_path_duration: float = 0.0
+    shortcuts: int = 0
 
 
 @dataclass

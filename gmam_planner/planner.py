@@ -301,7 +301,8 @@ class Planner:
         ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
                       graphs=graphs, shared=self.shared,
-                      query_ik_restarts=self.cell.preprocessing.ik_restarts, fallback=fallback)
+                      query_ik_restarts=self.cell.preprocessing.ik_restarts, fallback=fallback,
+                      prefer_goal_grasps=method == "gmam")
         start_sets = ex.reachable_sets(START_POSE)
         if not start_sets:
             return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "

@@ -39,6 +39,7 @@ import numpy as np
 
 from .expansion import GOAL, START, START_POSE, GOAL_POSE, Deadline, Expander, Node, SearchTimeout
 from .plan import ModeTransition, Plan, PlanStatistics
+from .shortcut import shortcut_plan
 from .timing import time_segments
 
 SUCCESS, TIMEOUT, EXHAUSTED = "success", "timeout", "exhausted"
@@ -122,13 +123,18 @@ def trace(goal: Node) -> list[Node]:
     return chain[::-1]
 
 
-def build_plan(expander: Expander, goal: Node, statistics: PlanStatistics) -> Plan:
+def steps_to(goal: Node) -> tuple[Node, list[tuple[Node, object]]]:
+    """The start node and the (node, transition into it) steps of the tree path to ``goal``."""
     chain = trace(goal)
+    return chain[0], [(n, n.transition) for n in chain[1:]]
+
+
+def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> Plan:
+    """The plan of ``steps`` ((node, transition) pairs from the start, see :func:`steps_to`)."""
     segments = []
     transitions: list[ModeTransition] = []
     t = 0.0
-    for node in chain[1:]:
-        tr = node.transition
+    for _, tr in steps:
         assert tr is not None
         segments.extend(tr.segments)
         transitions.append(ModeTransition(tr.kind, list(tr.arms), tr.from_state, tr.to_state, t, t + tr.cost,
@@ -140,12 +146,18 @@ def build_plan(expander: Expander, goal: Node, statistics: PlanStatistics) -> Pl
     return Plan(transitions, trajectory, statistics)
 
 
-def solved(ex, goal: Node, stats, t0: float, checks0: int, expansions: int) -> "SearchResult":
-    """The SUCCESS result for ``goal``: statistics completed, plan traced and timed."""
-    stats.search_time = time.monotonic() - t0
+def solved(ex, goal: Node, stats, t0: float, checks0: int, expansions: int,
+           shortcut: bool = False) -> "SearchResult":
+    """The SUCCESS result for ``goal``: statistics completed, plan traced (and, with
+    ``shortcut``, shortcut at the level of modes, :mod:`shortcut`) and timed."""
     stats.expansions = expansions
+    start, steps = steps_to(goal)
+    stats.found_transitions = len(steps)
+    stats.found_path_duration = sum(tr.cost for _, tr in steps)
+    if shortcut:
+        steps, stats.shortcuts = shortcut_plan(ex, start, steps)
     stats.collision_checks = ex.wc.checks - checks0
-    plan = build_plan(ex, goal, stats)
+    plan = build_plan(ex, steps, stats)
     stats.search_time = time.monotonic() - t0
     return SearchResult(SUCCESS, f"plan found: {stats.transitions} transitions, "
                                  f"{plan.trajectory.duration:.2f} s", plan, stats)
@@ -204,8 +216,10 @@ class GmamSearch:
 
     method = "gmam"
 
-    def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None):
+    def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None,
+                 shortcut: bool = True):
         self.ex, self.h, self.max_expansions = expander, heuristic, max_expansions
+        self.shortcut = shortcut
         self.expansions = 0
 
     def _verify(self, goal: Node) -> Node | None:
@@ -268,11 +282,12 @@ class GmamSearch:
                                 goal = m
                 u.expanded += 1
                 self.expansions += 1
-            return solved(ex, goal, stats, t0, checks0, self.expansions)
+            return solved(ex, goal, stats, t0, checks0, self.expansions, shortcut=self.shortcut)
         except SearchTimeout:
             return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
                                    f"({self.expansions} expansions, {len(open_set)} nodes)")
 
 
 __all__ = ["AutomatonHeuristic", "verify_chain", "EXHAUSTED", "GmamSearch", "SUCCESS", "SearchResult", "TIMEOUT", "build_plan",
+           "steps_to",
            "solved", "trace", "update_cost"]

@@ -67,6 +67,9 @@ def recompute(rows: list[dict], methods) -> dict:
             "timeout_rate": len([r for r in everything if r["timed_out"]]) / len(everything),
             "success_rate": len([r for r in everything if r["success"]]) / len(everything),
         }
+        if solved and all(r.get("found_path_duration") is not None for r in solved):
+            expected[m]["mean_found_path_duration"] = mean("found_path_duration")
+            expected[m]["mean_found_transitions"] = mean("found_transitions")
         if any("service_time" in r for r in everything):
             expected[m]["mean_service_overhead"] = (
                 sum(r["service_time"] - r["search_time"] for r in solved) / len(solved) if solved else None)
@@ -102,6 +105,10 @@ def test_results_schema(small):
         if r["success"]:
             assert isinstance(r["expansions"], int) and isinstance(r["transitions"], int)
             assert r["path_duration"] >= 0
+            # mode-level shortcutting (G_MAM only) never lengthens the plan the search found
+            assert r["found_transitions"] >= r["transitions"]
+            assert r["found_path_duration"] >= r["path_duration"] - 1e-6
+            assert r["shortcuts"] == 0 or r["method"] == "gmam"
         else:
             assert r["path_duration"] is None and r["transitions"] is None
             # a failed search records what it did (PlanResult.statistics); None: nothing searched

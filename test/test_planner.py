@@ -327,3 +327,103 @@ def test_the_motion_cache_forgets_its_oldest_entries():
     for i in range(5):
         cache[i] = str(i)
     assert list(cache) == [2, 3, 4] and cache[4] == "4"
+
+
+# ---- mode-level shortcutting and goal-admitted grasps (gmam_planner.shortcut) --------------
+
+@pytest.fixture(scope="module")
+def found(setup):
+    """The expander, start node and steps of a G_MAM plan as the search found it."""
+    from gmam_planner import search
+
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+    seen = []
+    real = search.shortcut_plan
+
+    def spy(ex, start_node, steps):
+        seen.append((ex, start_node, list(steps)))
+        return real(ex, start_node, steps)
+
+    search.shortcut_plan = spy
+    try:
+        result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5))
+    finally:
+        search.shortcut_plan = real
+    assert result.status == Status.SUCCESS and seen, result.message
+    ex, start_node, steps = seen[-1]
+    from gmam_planner.expansion import Deadline
+    ex.deadline = Deadline(TIMEOUT)  # the query's own deadline ran while it was planned
+    return ex, start_node, steps, result
+
+
+def test_shortcutting_never_lengthens_a_plan(found):
+    *_, result = found
+    s = result.plan.statistics
+    assert s.transitions == len(result.plan.transitions) <= s.found_transitions
+    assert s.path_duration <= s.found_path_duration + 1e-6
+    assert (s.shortcuts > 0) == (s.transitions < s.found_transitions)
+
+
+def test_a_regrasp_there_and_back_is_cut_out(setup, found):
+    """A detour through another grasp and back to the same node is replaced by the direct
+    transition into it; the plan stays valid under the independent checker."""
+    from gmam_planner.plan import PlanStatistics
+    from gmam_planner.search import build_plan
+    from gmam_planner.shortcut import direct_candidate, shortcut_plan
+
+    cell, wc, artifacts, planner, queries = setup
+    ex, start_node, steps, _ = found
+    first = steps[0][0]  # the arm holds the object at the start pose
+    detour = None
+    for c in ex.candidates(first, "regrasp", next(e for t, e in ex.edges_for(first) if t == "regrasp")):
+        other = ex.resolve(first, c)
+        there = ex.transition(first, other, c) if other is not None else None
+        back_c = direct_candidate(ex, other, first) if there is not None else None
+        back = ex.transition(other, first, back_c) if back_c is not None else None
+        if back is not None:
+            detour = [(other, there), (first, back)]
+            break
+    assert detour is not None, "no regrasp there and back at the start pose"
+    longer = [steps[0], *detour, *steps[1:]]
+    short, jumps = shortcut_plan(ex, start_node, longer)
+    assert jumps >= 1
+    assert detour[0][0] not in [n for n, _ in short]
+    assert sum(t.cost for _, t in short) <= sum(t.cost for _, t in steps) + 1e-6
+    plan = build_plan(ex, short, PlanStatistics())
+    start, goal = queries[0]
+    assert not check_plan(cell, wc, planner.home, plan, start, goal, cell.planner.goal_tolerance)
+
+
+def test_only_transitions_of_the_automaton_are_jumps(found):
+    """The start cannot reach a handoff or the goal in one transition, so no jump goes there."""
+    from gmam_planner.shortcut import direct_candidate
+
+    ex, start_node, steps, _ = found
+    nodes = [n for n, _ in steps]
+    handoff = next(n for n in nodes if n.pose_key[0] == "handoff")
+    assert direct_candidate(ex, start_node, handoff) is None
+    assert direct_candidate(ex, start_node, nodes[-1]) is None
+    assert direct_candidate(ex, nodes[-2], nodes[-1]) is not None  # the release at the goal
+
+
+def test_gmam_receives_a_handoff_with_a_grasp_the_goal_admits(found):
+    """At a handoff, G_MAM's receiving arm takes the object with a grasp it can also hold it
+    with at the goal, when one is feasible there (no regrasp on the way)."""
+    ex, *_ = found
+    hits = 0
+    for h in ex.handoffs.values():
+        carrier = h.first[0].arm
+        receiver = next(ag.arm for ag in (*h.first, *h.second) if ag.arm != carrier)
+        good = ex.goal_grasps(receiver)
+        for gc in sorted(ex.grasp_pose):
+            pk = ("handoff", h.index, carrier, gc)
+            family = ex._family_ik(receiver, pk, {carrier: (gc, ex._handoff_q(h, carrier))}, exclude={gc})
+            if not family or not any(g in good for g, _ in family):
+                continue
+            for _ in range(3):
+                (g, _q), = ex.sample_grasp_option((receiver,), pk).values()
+                assert g in good
+            hits += 1
+            break
+    assert hits >= 1
