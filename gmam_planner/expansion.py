@@ -244,6 +244,10 @@ class Expander:
         self._ik_shared: dict[tuple, np.ndarray | None] = shared.setdefault("ik", {})
         self._ik_cache: dict[tuple, np.ndarray | None] = {}
         self._cart_cache: dict[tuple, list[np.ndarray] | None] = shared.setdefault("cartesian", {})
+        # lines starting at the query's own IK configurations stay with the query: in a
+        # long-running node the shared cache would otherwise grow with every query
+        self._cart_query: dict[tuple, list[np.ndarray] | None] = {}
+        self._query_qs: set[bytes] = set()
         self._handoff_pose_cache: dict[tuple, Pose] = shared.setdefault("handoff_pose", {})
         self._grasp_shared: dict[tuple, list[tuple[int, np.ndarray]]] = shared.setdefault("grasp_confs", {})
         self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
@@ -334,6 +338,8 @@ class Expander:
 
         def solve(seed: np.ndarray | None) -> np.ndarray | None:
             q = self.wc.ik(arm, target, rng, seed_q=seed, restarts=restarts)
+            if q is not None and not invariant:
+                self._query_qs.add(np.asarray(q, dtype=float).tobytes())
             if q is not None:
                 configs[arm] = q
                 if not self.wc.state_valid(configs, pose, holding):
@@ -1055,8 +1061,9 @@ class Expander:
         # grasps at different handoff poses coincide to 1e-10 rad, and a rounded key made the
         # result depend on which of them came first (cold and warm-started plans differed)
         key = (arm, kind, np.asarray(q0, dtype=float).tobytes())
-        if key in self._cart_cache:
-            return self._cart_cache[key]
+        cache = self._cart_query if key[2] in self._query_qs else self._cart_cache
+        if key in cache:
+            return cache[key]
         self.deadline.check()
         start = self.wc.fk(arm, q0)
         offsets: list[np.ndarray] = []  # world-frame translations of the grasp frame
@@ -1086,7 +1093,7 @@ class Expander:
                 out = out if kind == "lift" and i >= n else None
                 break
             out.append(q)
-        self._cart_cache[key] = out
+        cache[key] = out
         return out
 
     def _fail(self) -> None:

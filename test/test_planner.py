@@ -427,3 +427,11 @@ def test_gmam_receives_a_handoff_with_a_grasp_the_goal_admits(found):
             hits += 1
             break
     assert hits >= 1
+
+
+def test_the_shared_caches_keep_no_line_of_the_query_poses(found):
+    """Cartesian lines from the query's own IK configurations stay with the query, so a
+    long-running planner's shared caches do not grow with every query it answers."""
+    ex, *_ = found
+    assert ex._query_qs and ex._cart_query
+    assert not [k for k in ex.shared["cartesian"] if k[2] in ex._query_qs]
