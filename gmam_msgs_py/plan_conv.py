@@ -22,7 +22,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from gmam_planner.geometry import Pose
-from gmam_planner.plan import ModeTransition, Plan, PlanStatistics, Trajectory
+from gmam_planner.plan import ModeTransition, Plan, PlanStatistics, Trajectory, statistics_fields, statistics_from
 
 NS = 1_000_000_000
 
@@ -154,13 +154,11 @@ def trajectory_from_msg(msg, object_poses=None, holding: Sequence[str] | None = 
 
 def statistics_to_msg(s: PlanStatistics):
     from gmam_msgs.msg import PlanStatistics as Msg
-    return Msg(search_time=float(s.search_time), expansions=int(s.expansions), transitions=int(s.transitions),
-               path_duration=float(s.path_duration), collision_checks=int(s.collision_checks), method=s.method)
+    return Msg(**statistics_fields(s))
 
 
 def statistics_from_msg(msg) -> PlanStatistics:
-    return PlanStatistics(float(msg.search_time), int(msg.expansions), int(msg.transitions),
-                          float(msg.path_duration), int(msg.collision_checks), msg.method)
+    return statistics_from(msg)
 
 
 def plan_to_msgs(plan: Plan, frame_id: str = "world"):

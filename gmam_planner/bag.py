@@ -65,7 +65,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .geometry import Pose
-from .plan import ModeTransition, Plan, PlanStatistics, Trajectory
+from .plan import ModeTransition, Plan, PlanStatistics, Trajectory, statistics_fields, statistics_from
 
 NS = 1_000_000_000
 BASE_TIME_NS = 1_735_689_600 * NS  # 2025-01-01T00:00:00Z: every bag starts here (reproducible)
@@ -329,9 +329,7 @@ class _Builder:
             seed=int(_field(request, "seed", 0) or 0))
 
     def statistics(self, s: PlanStatistics):
-        return self.PlanStatistics(search_time=float(s.search_time), expansions=int(s.expansions),
-                                   transitions=int(s.transitions), path_duration=float(s.path_duration),
-                                   collision_checks=int(s.collision_checks), method=s.method)
+        return self.PlanStatistics(**statistics_fields(s))
 
     def transition(self, t: ModeTransition):
         return self.ModeTransition(kind=t.kind, arms=list(t.arms), from_state=t.from_state, to_state=t.to_state,
@@ -543,8 +541,7 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
                        "goal_tolerance": float(msg.goal_tolerance), "method": msg.method,
                        "timeout": float(msg.timeout), "seed": int(msg.seed)}
         elif topic == TOPIC_STATISTICS:
-            statistics = PlanStatistics(float(msg.search_time), int(msg.expansions), int(msg.transitions),
-                                        float(msg.path_duration), int(msg.collision_checks), msg.method)
+            statistics = statistics_from(msg)
         elif topic == TOPIC_TRAJECTORY:
             trajectory = msg
         elif topic == TOPIC_OBJECT_TRAJECTORY:

@@ -209,8 +209,7 @@ def _row(query: int, method: str, seed: int, code: int, message: str, stats, wal
            "transitions": int(stats.transitions) if success else None,
            "collision_checks": int(stats.collision_checks) if done else None,
            "wall_time": wall, "plan_seed": seed}
-    # the plan as the search found it, before mode-level shortcutting (not in the service's
-    # PlanStatistics message: None through --via-service)
+    # the plan as the search found it, before mode-level shortcutting
     found = success and getattr(stats, "found_transitions", 0) > 0
     row["found_path_duration"] = float(stats.found_path_duration) if found else None
     row["found_transitions"] = int(stats.found_transitions) if found else None

@@ -6,7 +6,7 @@ time-parameterised :class:`Trajectory` over the joints of every arm.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -68,6 +68,19 @@ class PlanStatistics:
     found_transitions: int = 0
     found_path_duration: float = 0.0
     shortcuts: int = 0
+
+
+def statistics_fields(s: PlanStatistics) -> dict:
+    """``s`` as the fields of the ``gmam_msgs/PlanStatistics`` message (the live service's
+    message class and the bags' typestore class take the same keywords)."""
+    return {f.name: type(f.default)(getattr(s, f.name)) for f in fields(PlanStatistics)}
+
+
+def statistics_from(msg) -> PlanStatistics:
+    """The inverse, from either message class; a field that an older bag's message lacks
+    keeps its default."""
+    return PlanStatistics(**{f.name: type(f.default)(getattr(msg, f.name))
+                             for f in fields(PlanStatistics) if hasattr(msg, f.name)})
 
 
 @dataclass

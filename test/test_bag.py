@@ -39,7 +39,7 @@ def make_plan(duration=1.3, n=14, seed=0) -> Plan:
     transitions = [ModeTransition("move", ["a", "b", "c"], "b", "a", 0.0, mid, 1.25, "reach grasp"),
                    ModeTransition("transfer", ["a"], "a", "a", mid, duration, 0.5, "carry")]
     return Plan(transitions, Trajectory(JOINTS, times, positions, obj, holding),
-                PlanStatistics(0.12, 33, 2, duration, 4242, "gmam"))
+                PlanStatistics(0.12, 33, 2, duration, 4242, "gmam", 3, duration + 1.0, 1))
 
 
 @pytest.fixture()
@@ -446,3 +446,17 @@ def test_request_from_service_request(tmp_path):
     assert request["goal_tolerance"] == pytest.approx(0.1)
     assert request["object_start"].position[0] == pytest.approx(0.4)
     np.testing.assert_allclose(request["object_goal"].orientation, [0, 0, 0, 1])
+
+
+def test_statistics_of_a_message_without_the_shortcut_fields_keep_their_defaults():
+    """Bags written before found_transitions / found_path_duration / shortcuts existed."""
+    from types import SimpleNamespace
+
+    from gmam_planner.plan import statistics_fields, statistics_from
+
+    old = SimpleNamespace(search_time=0.5, expansions=3, transitions=4, path_duration=9.0,
+                          collision_checks=100, method="gmam")
+    s = statistics_from(old)
+    assert (s.search_time, s.expansions, s.transitions, s.path_duration, s.method) == (0.5, 3, 4, 9.0, "gmam")
+    assert (s.found_transitions, s.found_path_duration, s.shortcuts) == (0, 0.0, 0)
+    assert statistics_fields(s)["found_path_duration"] == 0.0

@@ -30,7 +30,7 @@ def make_plan(n=40, seed=0) -> Plan:
     traj = Trajectory(JOINTS, times, positions, obj, holding)
     transitions = [ModeTransition("move", ["a", "b"], "b", "a", 0.0, 1.0, 1.5, "reach"),
                    ModeTransition("transfer", ["a"], "a", "a", 1.0, 2.0, 0.7)]
-    return Plan(transitions, traj, PlanStatistics(0.25, 17, 2, 2.0, 12345, "gmam"))
+    return Plan(transitions, traj, PlanStatistics(0.25, 17, 2, 2.0, 12345, "gmam", 4, 3.5, 1))
 
 
 def make_artifacts(n_vertices=200, seed=1) -> Artifacts:

@@ -5,6 +5,7 @@ import argparse
 import json
 
 from ..params import ParameterError
+from ..plan import statistics_fields, statistics_from
 
 
 def _values(text: str, name: str) -> list[float]:
@@ -31,8 +32,7 @@ def summary(res) -> dict:
     s = res.statistics
     return {
         "success": res.success, "status": res.status, "message": res.message, "bag_path": res.bag_path,
-        "statistics": {"search_time": s.search_time, "expansions": s.expansions, "transitions": s.transitions,
-                       "path_duration": s.path_duration, "collision_checks": s.collision_checks, "method": s.method},
+        "statistics": statistics_fields(statistics_from(s)),
         "transitions": [{"kind": t.kind, "arms": list(t.arms), "from": t.from_state, "to": t.to_state,
                          "start": t.start_time.sec + t.start_time.nanosec * 1e-9,
                          "end": t.end_time.sec + t.end_time.nanosec * 1e-9, "comment": t.comment}
@@ -50,6 +50,9 @@ def print_summary(out: dict) -> None:
     if out["success"]:
         print(f"  search {s['search_time']:.2f} s, {s['expansions']} expansions, {s['transitions']} transitions, "
               f"path duration {s['path_duration']:.2f} s, {out['trajectory_points']} trajectory points")
+        if s["shortcuts"]:
+            print(f"  as found: {s['found_transitions']} transitions, {s['found_path_duration']:.2f} s; "
+                  f"{s['shortcuts']} mode-level shortcut(s)")
     if out["bag_path"]:
         print(f"  bag: {out['bag_path']}")
 
