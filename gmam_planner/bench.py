@@ -21,7 +21,6 @@ over the queries solved by *all* methods run; timeout and success rates over all
 """
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
@@ -42,6 +41,7 @@ from typing import Any, Iterable, Sequence
 from .cache import atomic_write as cache_atomic_write
 from .params import ParameterError
 from .plan import METHODS
+from .stdio import quiet_stdout
 
 DEFAULT_METHODS = ("gmam", "random_mmp")
 METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP",
@@ -218,29 +218,6 @@ def _row(query: int, method: str, seed: int, code: int, message: str, stats, wal
 
 
 _WORKER: dict[str, Any] = {}
-
-
-@contextlib.contextmanager
-def quiet_stdout():
-    """Send fd 1 to /dev/null for a while (pybullet's URDF parsing output), then restore it."""
-    try:
-        sys.stdout.flush()
-        saved = os.dup(1)
-    except (OSError, ValueError):
-        yield
-        return
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        try:
-            sys.stdout.flush()
-        except ValueError:
-            pass
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
 
 
 def _silence_stdout() -> None:

@@ -44,7 +44,6 @@ jump over a 2 cm shelf board; use 0.02 rad where the hand moves near the boards.
 """
 from __future__ import annotations
 
-import contextlib
 import importlib.util
 import math
 import os
@@ -55,8 +54,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pybullet
-from pybullet_utils import bullet_client
+
+from .stdio import quiet_stdout
+
+with quiet_stdout((1, 2)):  # the module prints its build time on import
+    import pybullet
+    from pybullet_utils import bullet_client
 
 from .cell import Box, Cell
 from .geometry import Pose, yaw_quat
@@ -79,20 +82,6 @@ _HOME_CANDIDATES_LEFT = (
     (-1.0, -2.07, 3.0, 2.55, 0.0, 0.01, 0.0),  # Rethink's "tucked" pose
     (0.8, -1.2, 0.0, 2.0, 0.0, 0.8, 0.0),      # swung out to the side
 )
-
-
-@contextlib.contextmanager
-def _quiet_stdout():
-    """Silence C-level writes to stdout (pybullet's URDF loader chatter) for the block."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 class WorkcellError(RuntimeError):
@@ -185,7 +174,8 @@ class Workcell:
         self.cell = cell
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.checks = 0
-        self._pb = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        with quiet_stdout((1, 2)):  # "argv[0]=" on connect
+            self._pb = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         self._cid = self._pb._client
         pb = self._pb
         # Only penetration counts (CONTACT_TOLERANCE), so Bullet need not keep near-contacts:
@@ -231,7 +221,7 @@ class Workcell:
         self._proxy_names: dict[int, str] = {}
         for robot in cell.robots:
             x, y, z, yaw = robot.base
-            with _quiet_stdout():  # Bullet prints every merged link to fd 1
+            with quiet_stdout():  # Bullet prints every merged link to fd 1
                 body = pb.loadURDF(str(self._share / BAXTER_URDF), [x, y, z], yaw_quat(yaw).tolist(),
                                    useFixedBase=True,
                                    flags=pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_MERGE_FIXED_LINKS)

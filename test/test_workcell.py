@@ -338,3 +338,18 @@ def test_filter_mode_switches_do_not_change_results(table):
     assert mixed_state == alone_state
     assert mixed_arm == alone_arm
     table.set_configs({a: table.home(a) for a in table.arms})
+
+
+def test_pybullet_prints_nothing_on_import_connect_and_load():
+    """pybullet's C-level chatter (build time, ``argv[0]=``, merged links) stays off the
+    terminal of every CLI command and node that builds a workcell."""
+    import subprocess
+    import sys
+
+    code = ("from gmam_planner.cell import load_cell; from gmam_planner.workcell import Workcell; "
+            f"Workcell(load_cell({str(Path(__file__).resolve().parent.parent / 'config' / 'shelves.yaml')!r}, "
+            "require_geometry=True)).close()")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "build time" not in r.stdout + r.stderr and "argv[0]" not in r.stdout + r.stderr
+    assert r.stdout == ""
