@@ -199,6 +199,8 @@ def test_via_service(small, ros_env, tmp_path):
     for r in svc["rows"]:
         assert r["service_time"] >= (r["search_time"] if r["success"] else 0) >= 0
         assert r["status"] not in ("NOT_READY", "INTERNAL_ERROR"), r
+        if r["success"]:  # the service's PlanStatistics carries the plan as found, too
+            assert r["found_transitions"] >= r["transitions"] and r["shortcuts"] >= 0
     for m in METHODS:
         assert "mean_service_overhead" in svc["summary"][m]
     assert_summary_matches(svc["summary"], recompute(svc["rows"], METHODS))
