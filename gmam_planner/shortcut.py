@@ -23,9 +23,12 @@ it has (the search already found one).
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import replace
 
 from .expansion import GOAL, Candidate, Expander, Node, SearchTimeout, Transition
+
+log = logging.getLogger(__name__)
 
 Step = tuple[Node, Transition]  # a node of the plan and the transition that reaches it
 
@@ -74,6 +77,7 @@ def _fine_transition(ex: Expander, a: Node, b: Node, c: Candidate) -> Transition
 def shortcut_plan(ex: Expander, start: Node, steps: list[Step]) -> tuple[list[Step], int]:
     """Shortcut ``steps`` (the verified plan from ``start``); returns the new steps and the
     number of jumps taken."""
+    found = list(steps)
     steps = list(steps)
     jumps = 0
     i = 0
@@ -95,6 +99,9 @@ def shortcut_plan(ex: Expander, start: Node, steps: list[Step]) -> tuple[list[St
             i += 1
     except SearchTimeout:
         pass  # out of time: the plan so far is valid as it stands
+    except Exception:  # noqa: BLE001 - an optional pass must not lose the plan the search found
+        log.exception("mode-level shortcutting failed; the plan is returned as the search found it")
+        return found, 0
     return steps, jumps
 
 

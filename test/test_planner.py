@@ -435,3 +435,16 @@ def test_the_shared_caches_keep_no_line_of_the_query_poses(found):
     ex, *_ = found
     assert ex._query_qs and ex._cart_query
     assert not [k for k in ex.shared["cartesian"] if k[2] in ex._query_qs]
+
+
+def test_a_failing_shortcut_pass_keeps_the_plan_as_found(found, monkeypatch):
+    from gmam_planner import shortcut
+
+    ex, start_node, steps, _ = found
+
+    def broken(*args):
+        raise RuntimeError("bug")
+
+    monkeypatch.setattr(shortcut, "direct_candidate", broken)
+    out, jumps = shortcut.shortcut_plan(ex, start_node, steps)
+    assert jumps == 0 and [n for n, _ in out] == [n for n, _ in steps]
