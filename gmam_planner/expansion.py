@@ -508,6 +508,12 @@ class Expander:
     def _goal_compatible(self, holding: dict[str, int]) -> bool:
         return bool(holding) and all(g in self.goal_grasps(a) for a, g in holding.items())
 
+    def admits_new_grasps(self, before: dict[str, int], after: dict[str, int]) -> bool:
+        """Whether the goal admits every grasp that changes from ``before`` to ``after`` (and
+        one does).  Only the changed grasps count: in a handoff regrasp the arm that keeps
+        holding may be one that never reaches the goal."""
+        return self._goal_compatible({a: g for a, g in after.items() if before.get(a) != g})
+
     def _goal_grasps_first(self, arm: str, order: list[int]) -> list[int]:
         if not self.prefer_goal_grasps:
             return order
@@ -806,8 +812,8 @@ class Expander:
         rest = [c for c in cands if not (c.to_state == GOAL or c.pose_key == GOAL_POSE)]
         rest = [rest[i] for i in self.rng.permutation(len(rest))]
         if self.prefer_goal_grasps:
-            good = [c for c in rest if self._goal_compatible(c.holding)]
-            rest = good + [c for c in rest if not self._goal_compatible(c.holding)]
+            ok = [self.admits_new_grasps(n.holding, c.holding) for c in rest]
+            rest = [c for c, y in zip(rest, ok) if y] + [c for c, y in zip(rest, ok) if not y]
         return first + rest
 
     def sample(self, n: Node, ordered: Iterable[Candidate], count: int) -> list[tuple[Node, Candidate]]:

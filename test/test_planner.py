@@ -448,3 +448,17 @@ def test_a_failing_shortcut_pass_keeps_the_plan_as_found(found, monkeypatch):
     monkeypatch.setattr(shortcut, "direct_candidate", broken)
     out, jumps = shortcut.shortcut_plan(ex, start_node, steps)
     assert jumps == 0 and [n for n, _ in out] == [n for n, _ in steps]
+
+
+def test_only_the_grasps_a_candidate_changes_decide_its_goal_order(found):
+    """In a handoff regrasp the arm that keeps holding may never reach the goal (shelves: the
+    left arm); the candidate counts as goal-admitted when the regrasping arm's new grasp is."""
+    ex, *_ = found
+    right_ok = sorted(ex.goal_grasps("right"))
+    right_no = sorted(set(ex.grasp_pose) - set(right_ok))
+    assert right_ok and right_no and not ex.goal_grasps("left")
+    before = {"left": 0, "right": right_no[0]}
+    assert ex.admits_new_grasps(before, {"left": 0, "right": right_ok[0]})
+    assert not ex.admits_new_grasps(before, {"left": 0, "right": right_no[-1]})
+    assert not ex.admits_new_grasps(before, dict(before))  # nothing changes: nothing admitted
+    assert ex.admits_new_grasps({}, {"right": right_ok[0]})  # an approach
