@@ -215,6 +215,7 @@ class Expander:
         # also hold the object at the goal pose come first (an arm that takes the object with
         # a grasp the goal does not admit has to regrasp it somewhere on the way)
         self.prefer_goal_grasps = prefer_goal_grasps
+        self._goal_grasps: dict[str, frozenset[int]] = {}
         self.vmax = {a: workcell.velocity_limits(a) for a in self.arms}
         self.vmax_all = workcell_vmax(workcell, self.arms)
         self.grasp_pose = {g.index: g.gripper_in_object for g in artifacts.grasps}
@@ -501,9 +502,13 @@ class Expander:
                 pick = good[int(self.rng.integers(len(good)))]
         return pick
 
-    def goal_grasps(self, arm: str) -> set[int]:
-        """The grasps with which ``arm`` can hold the object at the goal pose."""
-        return {g for g, _ in self.grasp_confs(arm, GOAL_POSE)}
+    def goal_grasps(self, arm: str) -> frozenset[int]:
+        """The grasps with which ``arm`` can hold the object at the goal pose (memoised:
+        ordered_candidates asks for every candidate; grasp_confs caches the IK itself)."""
+        got = self._goal_grasps.get(arm)
+        if got is None:
+            got = self._goal_grasps[arm] = frozenset(g for g, _ in self.grasp_confs(arm, GOAL_POSE))
+        return got
 
     def _goal_compatible(self, holding: dict[str, int]) -> bool:
         return bool(holding) and all(g in self.goal_grasps(a) for a, g in holding.items())
@@ -893,17 +898,25 @@ class Expander:
         old = node.transition
         if old is None or getattr(old, "verified", False):
             return True
+        t = self.fine_transition(node.parent, node, old)
+        if t is None:
+            return False
+        node.transition = t
+        return True
+
+    def fine_transition(self, parent: Node, child: Node, like: "Candidate | Transition") -> Transition | None:
+        """Find_Path with the routes also checked at FINE_RESOLUTION (see :meth:`verify`),
+        described like ``like`` (its kind, edge type, arms and comment) and marked verified."""
         self._fine_mode = True
         try:
-            t = self.find_path(node.parent, node)
+            t = self.find_path(parent, child)
         finally:
             self._fine_mode = False
         if t is None:
-            return False
-        t.kind, t.edge_type, t.arms, t.comment = old.kind, old.edge_type, old.arms, old.comment
+            return None
+        t.kind, t.edge_type, t.arms, t.comment = like.kind, like.edge_type, tuple(like.arms), like.comment
         t.verified = True
-        node.transition = t
-        return True
+        return t
 
     def find_path(self, parent: Node, child: Node) -> Transition | None:
         """Plan the motion from ``parent`` to ``child`` arm by arm (see the module docstring).

@@ -13,8 +13,8 @@ waypoints.  A jump from ``a`` to ``b`` is taken when
   edge leaving ``a``'s state (:meth:`Expander.candidates`) resolves to exactly ``b`` (same
   state, object pose, grasps and configurations; a handoff's receiving grasp is the one ``b``
   has), and
-* its motion exists with the plan checker's 0.01 rad step (``Find_Path`` in fine mode, as
-  :meth:`Expander.verify` plans the transitions of a returned plan), and
+* its motion exists with the plan checker's 0.01 rad step (:meth:`Expander.fine_transition`,
+  as :meth:`Expander.verify` plans the transitions of a returned plan), and
 * it takes no longer than the transitions it replaces.
 
 The nodes from ``b`` on are untouched, so the rest of the plan stays valid: a transition
@@ -61,19 +61,6 @@ def direct_candidate(ex: Expander, a: Node, b: Node) -> Candidate | None:
     return None
 
 
-def _fine_transition(ex: Expander, a: Node, b: Node, c: Candidate) -> Transition | None:
-    ex._fine_mode = True
-    try:
-        t = ex.find_path(a, b)
-    finally:
-        ex._fine_mode = False
-    if t is None:
-        return None
-    t.kind, t.edge_type, t.arms, t.comment = c.kind, c.edge_type, tuple(c.arms), c.comment
-    t.verified = True
-    return t
-
-
 def shortcut_plan(ex: Expander, start: Node, steps: list[Step]) -> tuple[list[Step], int]:
     """Shortcut ``steps`` (the verified plan from ``start``); returns the new steps and the
     number of jumps taken."""
@@ -90,7 +77,7 @@ def shortcut_plan(ex: Expander, start: Node, steps: list[Step]) -> tuple[list[St
                 c = direct_candidate(ex, a, b)
                 if c is None:
                     continue
-                t = _fine_transition(ex, a, b, c)
+                t = ex.fine_transition(a, b, c)
                 if t is None or t.cost > replaced + 1e-9:
                     continue
                 steps[i:j + 1] = [(b, t)]
