@@ -46,8 +46,10 @@ from .stdio import quiet_stdout
 
 DEFAULT_METHODS = ("gmam", "random_mmp")
 METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP",
-                 "random_mmp_roadmap": "Random-MMP over G_MAM's roadmaps"}
-PLOT_LABELS = {**METHOD_LABELS, "random_mmp_roadmap": "Random-MMP\n(G_MAM's roadmaps)"}  # fits a tick
+                 "random_mmp_roadmap": "Random-MMP over G_MAM's roadmaps",
+                 "random_mmp_online": "Random-MMP, transitions sampled online"}
+PLOT_LABELS = {**METHOD_LABELS, "random_mmp_roadmap": "Random-MMP\n(G_MAM's roadmaps)",
+               "random_mmp_online": "Random-MMP\n(online samples)"}  # fits a tick
 
 # Fig. 12 of the paper (350+ experiments per environment, 15 min timeout).
 PAPER_FIG12 = {

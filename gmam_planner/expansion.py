@@ -308,12 +308,22 @@ class Expander:
     def is_goal_pose(self, key: PoseKey) -> bool:
         return key in self.goal_keys
 
+    def is_query_pose(self, key: PoseKey) -> bool:
+        """Whether a pose belongs to this query alone (the start and the goal here; an
+        expander that samples poses online adds its own): its IK and grasps are cached per
+        query, with the query's generator, never in ``shared``."""
+        return key in (START_POSE, GOAL_POSE)
+
+    def pose_label(self, key: PoseKey) -> str:
+        """How a plan's comments name a target pose."""
+        return "the goal" if key == GOAL_POSE else f"stable pose {key[1]}"
+
     def _ik(self, arm: str, pose_key: PoseKey, grasp: int, seed_q: np.ndarray | None,
             others: dict[str, tuple[int, np.ndarray]] | None = None) -> np.ndarray | None:
         """Cached IK: ``arm``'s grasp frame at ``grasp`` on the object at ``pose_key``, valid
         against the static scene and the object (hand contacts allowed)."""
         key = (arm, pose_key, grasp)
-        invariant = pose_key not in (START_POSE, GOAL_POSE)
+        invariant = not self.is_query_pose(pose_key)
         cache = self._ik_shared if invariant else self._ik_cache
         if key in cache:
             return cache[key]
@@ -349,7 +359,7 @@ class Expander:
             return q
 
         q = solve(seed_q)
-        if not invariant and q is not None and not self._has_lines(arm, q, grasp):
+        if not invariant and pose_key[0] != "handoff" and q is not None and not self._has_lines(arm, q, grasp):
             # The object rests at the query's poses: it is lifted off / lowered onto them and
             # the hand backs off along the approach axis.  An IK branch without those straight
             # lines can never be used there, so try other branches (random seeds) first.
@@ -373,7 +383,7 @@ class Expander:
         configuration for the same grasp at the nearest stable pose that has one; for a
         handoff, the arm's configuration there; for a stable pose, a precomputed grasp of the
         arm there; else home."""
-        if pose_key in (START_POSE, GOAL_POSE) and grasp is not None:
+        if self.is_query_pose(pose_key) and pose_key[0] != "handoff" and grasp is not None:
             near = self._grasp_seeds.get((arm, grasp))
             if near:
                 p = self.pose_of(pose_key).position
@@ -392,7 +402,7 @@ class Expander:
         """(grasp index, q) for ``arm`` at a pose: precomputed ones for stable poses and
         handoffs, the grasp family by IK online for the query's start and goal poses."""
         key = (arm, pose_key)
-        cache = self._grasp_confs if pose_key in (START_POSE, GOAL_POSE) else self._grasp_shared
+        cache = self._grasp_confs if self.is_query_pose(pose_key) else self._grasp_shared
         if key in cache:
             return cache[key]
         out: list[tuple[int, np.ndarray]] = []
@@ -410,7 +420,7 @@ class Expander:
                 out = self._family_ik(arm, pose_key, {carrier: (gc, qc)}, exclude={gc})
         else:
             out = self._family_ik(arm, pose_key, None)
-            if not out and self.query_ik_restarts > self.ik_restarts:
+            if not out and pose_key in (START_POSE, GOAL_POSE) and self.query_ik_restarts > self.ik_restarts:
                 # nothing at the query's pose: try again with four times the cell's restart
                 # count before calling it unreachable (random seeds rarely converge at the
                 # edge of the workspace: at seed-3 query 4 of shelves, 8 restarts find the
@@ -685,7 +695,7 @@ class Expander:
             targets: dict[str, object] = {a: self.home[a] for a in release}
             for a in carriers:
                 targets[a] = (a, pk, n.holding[a], n.configs[a])  # resolved by IK lazily
-            what = "the goal" if pk == GOAL_POSE else f"stable pose {pk[1]}"
+            what = self.pose_label(pk)
             if release:
                 comment = f"{'+'.join(release)} release, {'+'.join(carriers)} carry the object to {what}"
             else:

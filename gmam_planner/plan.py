@@ -14,8 +14,9 @@ from .geometry import Pose
 
 TRANSITION_KINDS = ("move", "transfer", "regrasp", "handoff")
 # the planning methods a request may name: G_MAM search; Random-MMP with a sampling-based
-# single-mode planner (RRT-Connect); Random-MMP over G_MAM's PRM* roadmaps (an ablation)
-METHODS = ("gmam", "random_mmp", "random_mmp_roadmap")
+# single-mode planner (RRT-Connect); Random-MMP over G_MAM's PRM* roadmaps (an ablation);
+# Random-MMP with RRT-Connect and its transition configurations sampled online, as published
+METHODS = ("gmam", "random_mmp", "random_mmp_roadmap", "random_mmp_online")
 
 
 @dataclass

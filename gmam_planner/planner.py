@@ -7,7 +7,9 @@ input makes :meth:`Planner.plan` raise (unexpected failures come back as INTERNA
 Validation, in order, each message naming the field:
 
 * ``method``: "" (= gmam), "gmam", "random_mmp" (Random-MMP, single-mode motions by
-  RRT-Connect) or "random_mmp_roadmap" (Random-MMP's tree over G_MAM's roadmaps, an ablation);
+  RRT-Connect), "random_mmp_roadmap" (Random-MMP's tree over G_MAM's roadmaps, an ablation) or
+  "random_mmp_online" (Random-MMP with RRT-Connect and no preprocessing: transition
+  configurations sampled online, :mod:`online_transitions`);
 * ``timeout``: finite and >= 0 (0 = the cell's ``planner.timeout``);
 * ``goal_tolerance``: finite and >= 0 (0 = the cell's ``planner.goal_tolerance``);
 * ``object_start`` / ``object_goal``: finite numbers, a unit quaternion (|1 - |q|| <= 1e-3),
@@ -36,6 +38,7 @@ from .cache import cache_key
 from .cell import Cell, expand_path
 from .expansion import GOAL_POSE, START_POSE, Deadline, Expander, Query, SearchTimeout
 from .geometry import Pose, quat_to_matrix
+from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
 from .roadmap import RoadmapGraph
 from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
@@ -299,10 +302,11 @@ class Planner:
         t_query, checks_query = time.monotonic(), self.wc.checks
         automaton = self.automaton if method == "gmam" else self.full_automaton
         graphs, fallback = self.graphs, self.fallback
-        if method == "random_mmp":
+        if method in ("random_mmp", "random_mmp_online"):
             graphs = {a: RRTConnect(a, *self.wc.limits(a), seed=seed, samples=self.rrt_samples) for a in self.cell.arms}
             fallback = None
-        ex = Expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
+        expander = OnlineExpander if method == "random_mmp_online" else Expander
+        ex = expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
                       graphs=graphs, shared=self.shared,
                       query_ik_restarts=self.cell.preprocessing.ik_restarts, fallback=fallback,

@@ -22,12 +22,18 @@ What differs (so that the comparison isolates the search, as in the paper's eval
   SIGs (no SIG_s / SIG_h pruning).  Mode transitions that the SIGs would have pruned are all
   offered; the exhaustive "any subset grasps" graph is not used because with a fixed k the
   other subsets cannot carry the object anyway.
-* Transition configurations come from the SAME precomputed stable poses, handoffs and grasps
-  as G_MAM (plus online IK for the query's poses and held grasps), with the SAME online
-  collision checks and straight approach / retreat / lift lines (:mod:`expansion`).  The
-  original samples transition configurations online.  Consequence: handoff states whose
+* Methods ``random_mmp`` and ``random_mmp_roadmap``: transition configurations come from
+  the SAME precomputed stable poses, handoffs and grasps as G_MAM (plus online IK for the
+  query's poses and held grasps), with the SAME online collision checks and straight
+  approach / retreat / lift lines (:mod:`expansion`).  Consequence: handoff states whose
   SIG_h edge is absent have no precomputed handoff poses, so those modes offer no
-  transitions here.
+  transitions there.
+* Method ``random_mmp_online`` follows the original here too: no preprocessing at all; every
+  expansion that moves the object samples its new stable pose or handoff pose, and every
+  regrasp or move its new grasp, online (:class:`~gmam_planner.online_transitions.OnlineExpander`,
+  motions by RRT-Connect as for ``random_mmp``).  Every handoff state of the complete graph
+  is then open.  Its sampling edges never run out, so a query without a solution runs to
+  its timeout.
 * Method ``random_mmp_roadmap`` (an ablation): the same tree, with single-mode paths from
   G_MAM's own per-arm PRM* roadmaps (and its RRT-Connect fallback at the query's poses)
   instead of RRT-Connect, as G_MAM plans them.  It shows how much
@@ -43,6 +49,7 @@ import time
 import numpy as np
 
 from .expansion import GOAL, GOAL_POSE, Expander, Node, SearchTimeout
+from .online_transitions import OnlineExpander
 from .plan import PlanStatistics
 from .search import EXHAUSTED, TIMEOUT, SearchResult, solved, verify_chain
 
@@ -70,6 +77,7 @@ class RandomMMP:
         t0 = time.monotonic() if t0 is None else t0
         checks0 = ex.wc.checks if checks0 is None else checks0
         stats = PlanStatistics(method=self.method)
+        online = isinstance(ex, OnlineExpander)
         root = ex.start_node()
         tree: list[Node] = [root]
         in_tree = {root.key}
@@ -101,12 +109,16 @@ class RandomMMP:
                     w = np.array([1.0 / (1.0 + n.expanded) for n in live])
                     n = live[int(rng.choice(len(live), p=w / w.sum()))]
                     edges = [e for e in ex.edges_for(n)
-                             if any(c.descriptor not in n.tried for c in ex.candidates(n, *e))]
+                             if (online and ex.samples_online(n, *e))
+                             or any(c.descriptor not in n.tried for c in ex.candidates(n, *e))]
                     if not edges:
                         dead.add(n.serial)
                         continue
                     edge_type, edge = edges[int(rng.integers(len(edges)))]
-                    pick = (n, ex.ordered_candidates(n, edge_type, edge))
+                    ordered = ex.ordered_candidates(n, edge_type, edge)
+                    if online:
+                        ordered = ex.online_candidates(n, edge_type, edge, ordered)
+                    pick = (n, ordered)
                 n, ordered = pick
                 n.expanded += 1
                 got = ex.sample(n, ordered, 1)

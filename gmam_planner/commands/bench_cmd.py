@@ -13,7 +13,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--queries", type=int, default=100, metavar="N", help="random queries (default 100)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="query seed (default 0)")
     p.add_argument("--timeout", type=float, default=60.0, metavar="T", help="time limit per plan in s (default 60)")
-    p.add_argument("--methods", default="gmam,random_mmp", help="comma-separated, of: gmam, random_mmp, random_mmp_roadmap (default gmam,random_mmp)")
+    p.add_argument("--methods", default="gmam,random_mmp", help="comma-separated, of: gmam, random_mmp, random_mmp_roadmap, random_mmp_online (default gmam,random_mmp)")
     p.add_argument("--jobs", type=int, default=None, metavar="J",
                    help=f"worker processes (default os.cpu_count() = {os.cpu_count()}); ignored with --via-service")
     p.add_argument("--out", default="bench_results", metavar="DIR",

@@ -19,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE", help="cell parameters file (checked before calling)")
     p.add_argument("--start", required=True, help="object start: x,y,z | x,y,z,yaw | x,y,z,qx,qy,qz,qw")
     p.add_argument("--goal", required=True, help="object goal, same forms as --start")
-    p.add_argument("--method", default="gmam", help="gmam (default), random_mmp or random_mmp_roadmap")
+    p.add_argument("--method", default="gmam", help="gmam (default), random_mmp, random_mmp_roadmap or random_mmp_online")
     p.add_argument("--timeout", type=float, default=0.0, help="search time limit in s (0 = node default)")
     p.add_argument("--tolerance", type=float, default=0.0, help="goal tolerance in m (0 = node default)")
     p.add_argument("--seed", type=int, default=0)
