@@ -518,17 +518,24 @@ def _fmt(v, unit: str = "", pct: bool = False) -> str:
     return f"{v:.2f}{unit}"
 
 
+def _paper_method(m: str, methods: Sequence[str]) -> str:
+    """Which of the paper's columns goes beside method ``m``: its own, or, for the online
+    Random-MMP when the run has no ``random_mmp``, the paper's Random-MMP."""
+    return "random_mmp" if m == "random_mmp_online" and "random_mmp" not in methods else m
+
+
 def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
     meta, summary = doc["meta"], doc["summary"]
     methods = meta["methods"]
     cell = meta["cell"]
     paper = PAPER_FIG12.get(str(cell).lower())
+    paper_of = {m: _paper_method(m, methods) for m in methods}
     env = str(cell).capitalize()
     head = ["Method"]
     for m in methods:
         head.append(f"{METHOD_LABELS[m]} (ours)")
-        if paper and m in paper:
-            head.append(f"{METHOD_LABELS[m]} (paper, {env})")
+        if paper and paper_of[m] in paper:
+            head.append(f"{METHOD_LABELS[paper_of[m]]} (paper, {env})")
     rows = [("Search Time(s)", "mean_search_time", "s", False),
             ("Expansions", "mean_expansions", "", False),
             ("Path Quality(s)", "mean_path_duration", "s", False),
@@ -547,8 +554,8 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
         cells = [label]
         for m in methods:
             cells.append(_fmt(summary[m][key], unit, pct))
-            if paper and m in paper:
-                cells.append(_fmt(paper[m][key], unit, pct))
+            if paper and paper_of[m] in paper:
+                cells.append(_fmt(paper[paper_of[m]][key], unit, pct))
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Also measured (not in Fig. 12):", "",
               "| | " + " | ".join(METHOD_LABELS[m] for m in methods) + " |", "|---|" + "---|" * len(methods)]

@@ -323,6 +323,24 @@ def test_success_curve():
     assert all(a <= b for a, b in zip(frac, frac[1:]))
 
 
+def test_online_random_mmp_faces_the_papers_random_mmp_in_a_run_without_random_mmp(tmp_path):
+    """The paper's Random-MMP column goes beside the online variant when it is the run's only
+    Random-MMP (and beside ``random_mmp`` itself otherwise)."""
+    rows = [dict(r, method="random_mmp_online") if r["method"] == "random_mmp" else r for r in HAND]
+    methods = ["gmam", "random_mmp_online"]
+    meta = {"cell": "table", "queries": 5, "seed": 0, "timeout": 60.0, "methods": methods, "jobs": 2,
+            "via_service": False, "command": "gmam bench", "params_sha256": "x", "cell_digest": "y",
+            "versions": {"python": "3"}, "machine": {"cpu_model": "cpu", "cores": 2, "platform": "linux"},
+            "wall_time": 1.0, "started": "now"}
+    md = bench.summary_markdown({"meta": meta, "rows": rows, "summary": summarize(rows, methods)})
+    assert "| Random-MMP, transitions sampled online (ours) | Random-MMP (paper, Table) |" in md
+    assert "| Search Time(s) | 3.00s | 321.45s | 4.50s | 379.44s |" in md
+    both = {**meta, "methods": ["gmam", "random_mmp", "random_mmp_online"]}
+    md = bench.summary_markdown({"meta": both, "rows": HAND + rows[1::2],
+                                 "summary": summarize(HAND + rows[1::2], both["methods"])})
+    assert md.count("Random-MMP (paper, Table)") == 1
+
+
 def test_outputs_from_hand_made_doc(tmp_path, monkeypatch):
     meta = {"cell": "table", "queries": 5, "seed": 0, "timeout": 60.0, "methods": list(METHODS), "jobs": 2,
             "via_service": False, "command": "gmam bench", "params_sha256": "x", "cell_digest": "y",
