@@ -96,8 +96,10 @@ class RandomMMP:
                     return finish(EXHAUSTED, f"no plan after {self.iterations} iterations")
                 live = [n for n in tree if n.serial not in dead]
                 if not live:
+                    where = "no transition out of the tree succeeds" if online else \
+                        "no plan over the precomputed poses and grasps"
                     return finish(EXHAUSTED, f"tree exhausted after {self.iterations} iterations "
-                                             f"({len(tree)} nodes): no plan over the precomputed poses and grasps")
+                                             f"({len(tree)} nodes): {where}")
                 self.iterations += 1
                 pick = None
                 if rng.random() < self.goal_bias:

@@ -1,4 +1,7 @@
+# Seconds of online query resolution: from the IK of the grasps at the request's own start
+# and goal poses, through the search, its 0.01 rad verification and shortcutting, to the plan.
 float64 search_time
+# G_MAM: nodes expanded; Random-MMP: tree iterations.
 uint32 expansions
 uint32 transitions
 float64 path_duration
