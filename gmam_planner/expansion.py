@@ -232,7 +232,8 @@ class Expander:
                     self._grasp_seeds.setdefault((a, int(ag.grasp)), []).append(
                         (np.asarray(sp.pose.position, float), np.asarray(ag.q, float)))
         self._approach_axis = {g: p.matrix()[:3, 2] for g, p in self.grasp_pose.items()}
-        self._shoulders = make_context(workcell, cell, list(artifacts.grasps)).shoulders
+        self._ctx = make_context(workcell, cell, list(artifacts.grasps))  # the primitives' context
+        self._shoulders = self._ctx.shoulders
         self.nodes: dict[tuple, Node] = {}
         self._serial = itertools.count()
         # Task-invariant results (IK at precomputed stable poses and handoffs, Cartesian

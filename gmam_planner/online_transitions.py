@@ -37,7 +37,7 @@ from .artifacts import ArmGrasp, Handoff
 from .automaton import STABLE, Edge
 from .expansion import GOAL, GOAL_POSE, Candidate, Expander, Node, PoseKey
 from .geometry import Pose
-from .primitives import ARM_REACH, make_context, sample_handoff_pose, sample_surface_pose
+from .primitives import ARM_REACH, sample_handoff_pose, sample_surface_pose
 
 SAMPLED = "sampled"  # pose key ("sampled", j): the j-th stable pose sampled by this query
 SURFACE_DRAWS = 200  # cheap draws (reach, static scene) per stable-pose sample
@@ -59,7 +59,6 @@ class OnlineExpander(Expander):
         self._fresh: PoseKey | None = None
         self._fresh_handoff: Handoff | None = None
         self._next = itertools.count()
-        self._ctx = make_context(self.wc, self.cell, list(self.art.grasps))
         self.samples = {"stable": 0, "handoff": 0, "failed": 0}
 
     def is_query_pose(self, key: PoseKey) -> bool:
