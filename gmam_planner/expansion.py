@@ -309,6 +309,31 @@ class Expander:
     def is_goal_pose(self, key: PoseKey) -> bool:
         return key in self.goal_keys
 
+    def grasp_in_reach(self, arm: str, pose: Pose, grasp: int) -> bool:
+        """The cheap test before any IK: ``grasp`` on the object at ``pose`` within the arm's
+        reach of its shoulder."""
+        return float(np.linalg.norm((pose * self.grasp_pose[grasp]).position - self._shoulders[arm])) <= ARM_REACH
+
+    @staticmethod
+    def goal_directed(c: "Candidate") -> bool:
+        """A candidate that releases at the goal or takes the object to the goal pose."""
+        return c.to_state == GOAL or c.pose_key == GOAL_POSE
+
+    def edge_states(self, n: "Node", edge: Edge):
+        """(``n``'s automaton state, the state at the edge's other end)."""
+        i = self.aut.index(n.state)
+        return self.aut.states[i], self.aut.states[edge.target if i == edge.source else edge.source]
+
+    @staticmethod
+    def regrasp_comment(regrasping: ArmSet, fixed: ArmSet) -> str:
+        verb = " hold it" if len(fixed) > 1 else " holds it"
+        where = "while " + "+".join(fixed) + verb if fixed else "at its stable pose"
+        return f"{'+'.join(regrasping)} regrasp the object {where}"
+
+    @staticmethod
+    def move_comment(U: ArmSet, V: ArmSet) -> str:
+        return f"{'+'.join(U)} release, {'+'.join(V)} grasp the resting object"
+
     def is_query_pose(self, key: PoseKey) -> bool:
         """Whether a pose belongs to this query alone (the start and the goal here; an
         expander that samples poses online adds its own): its IK and grasps are cached per
@@ -452,8 +477,7 @@ class Expander:
                 continue
             if held_axes and any(float(ax @ self._approach_axis[g]) > 0.5 for ax in held_axes):
                 continue
-            target = pose * self.grasp_pose[g]
-            if np.linalg.norm(target.position - self._shoulders[arm]) > ARM_REACH:
+            if not self.grasp_in_reach(arm, pose, g):
                 continue  # out of reach: skip the IK
             q = self._ik(arm, pose_key, g, self._near_seed(arm, pose_key, g), others)
             if q is not None:
@@ -473,8 +497,7 @@ class Expander:
                 if g == grasp:
                     return q
             return None
-        pose = self.pose_of(pose_key)
-        if np.linalg.norm((pose * self.grasp_pose[grasp]).position - self._shoulders[arm]) > ARM_REACH:
+        if not self.grasp_in_reach(arm, self.pose_of(pose_key), grasp):
             return None  # out of reach: no IK
         return self._ik(arm, pose_key, grasp, seed_q)
 
@@ -573,7 +596,7 @@ class Expander:
                 pk = ("stable", i)
                 pose = self.stable[i].pose
                 for g in sorted(self.grasp_pose):
-                    if np.linalg.norm((pose * self.grasp_pose[g]).position - self._shoulders[arm]) > ARM_REACH:
+                    if not self.grasp_in_reach(arm, pose, g):
                         continue
                     q = self.held_conf(arm, pk, g, self.home[arm])
                     if q is not None:
@@ -636,9 +659,7 @@ class Expander:
             return [Candidate(("release",), "release", "move", tuple(n.holding), GOAL, n.pose_key, {},
                               {a: self.home[a] for a in n.holding}, "release at the goal, retreat home")]
         assert edge is not None
-        state = self.aut.states[self.aut.index(n.state)]
-        other_i = edge.target if self.aut.index(n.state) == edge.source else edge.source
-        other = self.aut.states[other_i]
+        state, other = self.edge_states(n, edge)
         if state.kind == STABLE:
             U = state.arm_sets[0]
             if edge_type == "transfer":
@@ -716,13 +737,10 @@ class Expander:
                 continue
             holding = dict(n.holding)
             holding.update({a: g for a, (g, _) in combo.items()})
-            verb = " hold it" if len(fixed) > 1 else " holds it"
-            where = "while " + "+".join(fixed) + verb if fixed else "at its stable pose"
             out.append(Candidate(("regrasp", tuple((a, g, _qkey(q)) for a, (g, q) in combo.items())),
                                  "regrasp" if not fixed else "handoff_regrasp", "regrasp",
                                  fixed if fixed else regrasping, state_name, n.pose_key, holding,
-                                 {a: q for a, (_, q) in combo.items()},
-                                 f"{'+'.join(regrasping)} regrasp the object {where}"))
+                                 {a: q for a, (_, q) in combo.items()}, self.regrasp_comment(regrasping, fixed)))
         return out
 
     def _move(self, n: Node, U: ArmSet, V: ArmSet, to_state: str) -> list[Candidate]:
@@ -732,7 +750,7 @@ class Expander:
             targets.update({a: q for a, (_, q) in combo.items()})
             out.append(Candidate(("move", to_state, tuple((a, g, _qkey(q)) for a, (g, q) in combo.items())),
                                  "move", "move", (), to_state, n.pose_key, {a: g for a, (g, _) in combo.items()},
-                                 targets, f"{'+'.join(U)} release, {'+'.join(V)} grasp the resting object"))
+                                 targets, self.move_comment(U, V)))
         return out
 
     def _handoffs_for(self, state) -> list[Handoff]:
@@ -826,8 +844,8 @@ class Expander:
         the goal) first, the rest shuffled with the seeded generator (with
         ``prefer_goal_grasps``, those whose grasps the goal admits before the others)."""
         cands = [c for c in self.candidates(n, edge_type, edge) if c.descriptor not in n.tried]
-        first = [c for c in cands if c.to_state == GOAL or c.pose_key == GOAL_POSE]
-        rest = [c for c in cands if not (c.to_state == GOAL or c.pose_key == GOAL_POSE)]
+        first = [c for c in cands if self.goal_directed(c)]
+        rest = [c for c in cands if not self.goal_directed(c)]
         rest = [rest[i] for i in self.rng.permutation(len(rest))]
         if self.prefer_goal_grasps:
             ok = [self.admits_new_grasps(n.holding, c.holding) for c in rest]

@@ -35,9 +35,9 @@ import numpy as np
 
 from .artifacts import ArmGrasp, Handoff
 from .automaton import STABLE, Edge
-from .expansion import GOAL, GOAL_POSE, Candidate, Expander, Node, PoseKey
+from .expansion import GOAL_POSE, Candidate, Expander, Node, PoseKey
 from .geometry import Pose
-from .primitives import ARM_REACH, sample_handoff_pose, sample_surface_pose
+from .primitives import sample_handoff_pose, sample_surface_pose
 
 SAMPLED = "sampled"  # pose key ("sampled", j): the j-th stable pose sampled by this query
 SURFACE_DRAWS = 200  # cheap draws (reach, static scene) per stable-pose sample
@@ -59,7 +59,6 @@ class OnlineExpander(Expander):
         self._fresh: PoseKey | None = None
         self._fresh_handoff: Handoff | None = None
         self._next = itertools.count()
-        self.samples = {"stable": 0, "handoff": 0, "failed": 0}
 
     def is_query_pose(self, key: PoseKey) -> bool:
         return True  # every pose is the query's own: sampled by it, or its start and goal
@@ -90,9 +89,7 @@ class OnlineExpander(Expander):
         """(what, carrier arm, target state) when this edge moves the object to a new pose."""
         if edge is None or edge_type not in POSE_EDGES:
             return None
-        i = self.aut.index(n.state)
-        state = self.aut.states[i]
-        other = self.aut.states[edge.target if i == edge.source else edge.source]
+        state, other = self.edge_states(n, edge)
         if state.kind == STABLE:
             carriers = tuple(state.arm_sets[0])
             what = "stable" if edge_type == "transfer" else "handoff"
@@ -121,7 +118,7 @@ class OnlineExpander(Expander):
         new = self._new_pose(n, edge_type, edge)
         if new is None:
             return ordered
-        goal = [c for c in ordered if c.to_state == GOAL or c.pose_key == GOAL_POSE]
+        goal = [c for c in ordered if self.goal_directed(c)]
         if goal:
             return goal
         what, carrier, target = new
@@ -133,38 +130,28 @@ class OnlineExpander(Expander):
             self._fresh_handoff = self._sample_handoff(target, carrier, g, q)
             found = self._fresh_handoff is not None
         try:
-            if not found:
-                self.samples["failed"] += 1
-                return []
-            self.samples[what] += 1
-            return [c for c in self.candidates(n, edge_type, edge)
-                    if not (c.to_state == GOAL or c.pose_key == GOAL_POSE)]
+            return [c for c in self.candidates(n, edge_type, edge) if not self.goal_directed(c)] if found else []
         finally:
             self._fresh, self._fresh_handoff = None, None
 
     def _grasp_candidate(self, n: Node, edge_type: str, edge: Edge) -> Candidate | None:
-        i = self.aut.index(n.state)
-        state = self.aut.states[i]
-        other = self.aut.states[edge.target if i == edge.source else edge.source]
+        state, other = self.edge_states(n, edge)
         tag = (edge_type, "sampled", next(self._next))  # a fresh draw: never "tried" before
         if edge_type == "move":
             U, V = tuple(state.arm_sets[0]), tuple(other.arm_sets[0])
             targets: dict[str, object] = {a: self.home[a] for a in U if a not in V}
             targets["__grasp__"] = ("sample", V, n.pose_key, ())
-            return Candidate(tag, "move", "move", (), other.name, n.pose_key, {}, targets,
-                             f"{'+'.join(U)} release, {'+'.join(V)} grasp the resting object")
+            return Candidate(tag, "move", "move", (), other.name, n.pose_key, {}, targets, self.move_comment(U, V))
         if edge_type == "regrasp":
             regrasping, fixed = tuple(state.arm_sets[0]), ()
-            where = "at its stable pose"
         else:
             fixed = tuple(edge.acting_arms)
             regrasping = self._other_set(state, fixed)
-            where = "while " + "+".join(fixed) + (" hold it" if len(fixed) > 1 else " holds it")
         if any(a not in n.holding for a in (*regrasping, *fixed)):
             return None
         return Candidate(tag, edge_type, "regrasp", fixed if fixed else regrasping, state.name, n.pose_key,
                          dict(n.holding), {"__grasp__": ("sample", regrasping, n.pose_key, fixed)},
-                         f"{'+'.join(regrasping)} regrasp the object {where}")
+                         self.regrasp_comment(regrasping, fixed))
 
     def resolve(self, n: Node, c: Candidate) -> Node | None:
         t = c.targets.get("__grasp__")
@@ -195,8 +182,7 @@ class OnlineExpander(Expander):
             self.deadline.check()
             name = surfaces[int(self.rng.integers(len(surfaces)))]
             pose = sample_surface_pose(self.cell.obstacle(name), self.cell.obj.size, self.rng)
-            if pose is None or np.linalg.norm(
-                    (pose * self.grasp_pose[grasp]).position - self._shoulders[carrier]) > ARM_REACH:
+            if pose is None or not self.grasp_in_reach(carrier, pose, grasp):
                 continue
             if not self.wc.state_valid(self.home, pose):
                 continue

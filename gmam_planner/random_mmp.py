@@ -48,7 +48,7 @@ import time
 
 import numpy as np
 
-from .expansion import GOAL, GOAL_POSE, Expander, Node, SearchTimeout
+from .expansion import Expander, Node, SearchTimeout
 from .online_transitions import OnlineExpander
 from .plan import PlanStatistics
 from .search import EXHAUSTED, TIMEOUT, SearchResult, solved, verify_chain
@@ -67,7 +67,7 @@ class RandomMMP:
             if edge_type not in ("release", "transfer", "handoff_transfer"):
                 continue
             for c in self.ex.candidates(n, edge_type, edge):
-                if (c.to_state == GOAL or c.pose_key == GOAL_POSE) and c.descriptor not in n.tried:
+                if self.ex.goal_directed(c) and c.descriptor not in n.tried:
                     out.append(c)
         return out
 
