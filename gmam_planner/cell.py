@@ -5,9 +5,10 @@ One cell is one parameters file; every node and the CLI build a :class:`Cell` fr
 """
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from .params import (ParameterError, Params, get_bool, get_float, get_int, get_str, get_str_list,
@@ -19,6 +20,9 @@ SigEdge = tuple[ArmSet, ArmSet]
 ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 ARM_SIDES = ("left", "right")
+# Set by rclpy itself on every node; they reach the cell's dictionary when given with -p.
+ROS_OWNED = ("use_sim_time", "start_type_description_service")
+ROS_OWNED_PREFIXES = ("qos_overrides.",)
 
 
 @dataclass(frozen=True)
@@ -262,11 +266,44 @@ def _parse_planner(params: Params) -> PlannerParams:
     )
 
 
+def known_names(arms: tuple[str, ...], robots: tuple[str, ...], obstacles: tuple[str, ...]) -> list[str]:
+    """Every parameter name a cell with these arms, robots and obstacles may set."""
+    names = ["cell.name", "arms", "k", "sig_s", "sig_h", "robots", "obstacles", "object.size",
+             "object.mass", "surfaces.start", "surfaces.goal", "surfaces.other"]
+    names += [f"preprocessing.{f.name}" for f in fields(PreprocessingParams)]
+    names += [f"planner.{f.name}" for f in fields(PlannerParams)]
+    names += [f"robot.{r}.{key}" for r in robots for key in ("model", "base")]
+    names += [f"arm.{a}" for a in arms]
+    names += [f"obstacle.{o}.{key}" for o in obstacles for key in ("size", "position", "yaw", "color")]
+    return names
+
+
+def check_names(params: Params, arms: tuple[str, ...], robots: tuple[str, ...] = (),
+                obstacles: tuple[str, ...] = ()) -> None:
+    """Reject a parameter the cell does not read, so a misspelt name fails at start-up
+    instead of silently leaving its default in place."""
+    known = set(known_names(arms, robots, obstacles))
+    for name in sorted(params):
+        if name in known or name in ROS_OWNED or name.startswith(ROS_OWNED_PREFIXES):
+            continue
+        reason = "unknown parameter"
+        head, _, rest = name.partition(".")
+        listed = {"robot": ("robots", robots), "arm": ("arms", arms), "obstacle": ("obstacles", obstacles)}
+        entity = rest.split(".")[0]
+        close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.75)
+        if head in listed and entity and entity not in listed[head][1]:
+            reason += f": '{entity}' is not listed in '{listed[head][0]}'"
+        elif close:
+            reason += f" (did you mean '{close[0]}'?)"
+        raise ParameterError(name, params[name], reason)
+
+
 def cell_from_params(params: Params, require_geometry: bool = False) -> Cell:
     """Validate a flat parameter dict and build the :class:`Cell`.
 
     The automaton part (``arms``, ``k``, ``sig_s``, ``sig_h``) is always required; the
-    geometry (``robots`` ...) only with ``require_geometry``.
+    geometry (``robots`` ...) only with ``require_geometry``.  A name the cell does not read
+    is an error (:func:`check_names`).
     """
     arms, k = parse_arms(params)
     sig_s = parse_sig(params, "sig_s", arms, k)
@@ -276,9 +313,11 @@ def cell_from_params(params: Params, require_geometry: bool = False) -> Cell:
     if require_geometry and not robots:
         raise ParameterError("robots", params.get("robots"), "the cell needs at least one robot for planning")
     if not robots:
+        check_names(params, arms, (), tuple(get_str_list(params, "obstacles", default=[""], allow_empty_marker=True) or []))
         return Cell(name, arms, k, sig_s, sig_h, params=dict(params))
     bindings = _parse_bindings(params, arms, robots)
     obstacles = _parse_obstacles(params)
+    check_names(params, arms, tuple(r.name for r in robots), tuple(b.name for b in obstacles))
     size = get_vector(params, "object.size", length=3, positive=True)
     mass = get_float(params, "object.mass", default=0.5, lo=0.0, lo_open=True)
     return Cell(
@@ -300,6 +339,6 @@ def expand_path(text: str) -> Path:
 
 __all__ = [
     "ArmBinding", "ArmSet", "Box", "Cell", "ObjectSpec", "ParameterError", "PlannerParams",
-    "PreprocessingParams", "Robot", "SigEdge", "cell_from_params", "format_arm_set", "load_cell",
-    "expand_path",
+    "PreprocessingParams", "Robot", "SigEdge", "cell_from_params", "check_names", "format_arm_set",
+    "known_names", "load_cell", "expand_path",
 ]

@@ -108,3 +108,47 @@ def test_planner_warm_up_rejects_non_bools(tmp_path, value):
     with pytest.raises(ParameterError) as info:
         load_cell(_shelves_with(tmp_path, warm_up=value), require_geometry=True)
     assert info.value.name == "planner.warm_up" and "true or false" in str(info.value)
+
+
+def _shelves_plus(tmp_path, name: str, value):
+    """The shipped shelves file with one more (flat, dotted) parameter."""
+    import yaml
+    doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
+    node = doc["/**"]["ros__parameters"]
+    *parents, leaf = name.split(".")
+    for key in parents:
+        node = node.setdefault(key, {})
+    node[leaf] = value
+    path = tmp_path / "shelves.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+@pytest.mark.parametrize("name,value,fragment", [
+    ("planner.timout", 5.0, "did you mean 'planner.timeout'?"),
+    ("preprocessing.seeds", 3, "did you mean 'preprocessing.seed'?"),
+    ("obstacle.bin.sise", [0.3, 0.3, 0.7], "did you mean 'obstacle.bin.size'?"),
+    ("robot.baxter_b.base", [1.0, 0.0, 0.93, 3.14], "'baxter_b' is not listed in 'robots'"),
+    ("obstacle.crate.size", [0.2, 0.2, 0.2], "'crate' is not listed in 'obstacles'"),
+    ("arm.middle", "baxter/left", "'middle' is not listed in 'arms'"),
+    ("speed", 1.0, "unknown parameter"),
+])
+def test_a_misspelt_or_unlisted_parameter_is_an_error_not_a_silent_default(tmp_path, name, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_plus(tmp_path, name, value), require_geometry=True)
+    assert info.value.name == name
+    assert "unknown parameter" in str(info.value) and fragment in str(info.value)
+
+
+def test_unknown_names_are_checked_in_automaton_only_files_too(tmp_path):
+    err = error_of(tmp_path, BASE + "sig_hh: [\"a:b\"]")
+    assert err.name == "sig_hh" and "did you mean 'sig_h'?" in str(err)
+
+
+@pytest.mark.parametrize("name,value", [("use_sim_time", True),
+                                        ("qos_overrides./parameter_events.publisher.depth", 100)])
+def test_parameters_rclpy_owns_are_accepted(tmp_path, name, value):
+    params = load_params_file(CONFIG / "shelves.yaml")
+    params[name] = value
+    from gmam_planner.cell import cell_from_params
+    assert cell_from_params(params, require_geometry=True).name == "shelves"

@@ -54,6 +54,7 @@ def test_client_process_gets_automaton_matching_core(cell_name, ros_env):
     ('arms: [a, b]\nk: 3', "'k'"),
     ('arms: [a, b]\nk: 1\nsig_s: []', '[""]'),
     ('arms: [a, b]\nk: 1\nsig_h: ["a:c"]', "unknown arm 'c'"),
+    ('arms: [a, b]\nk: 1\nsig_hh: ["a:b"]', "did you mean 'sig_h'?"),
 ])
 def test_bad_parameters_fail_at_startup_naming_the_parameter(tmp_path, ros_env, body, fragment):
     node = start_graph_node(write_params(tmp_path, body), ros_env)
