@@ -22,7 +22,8 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from gmam_planner.geometry import Pose
-from gmam_planner.plan import ModeTransition, Plan, PlanStatistics, Trajectory, statistics_fields, statistics_from
+from gmam_planner.plan import (ModeTransition, Plan, PlanStatistics, Trajectory, point_rows, statistics_fields,
+                               statistics_from)
 
 NS = 1_000_000_000
 
@@ -124,9 +125,13 @@ def trajectory_to_msg(traj: Trajectory, frame_id: str = "world", stamp=None):
     ns = np.rint(times * NS).astype(np.int64)
     secs, nsecs = np.divmod(ns, NS)
     points = []
-    for row, s, n in zip(positions, secs.tolist(), nsecs.tolist()):
+    for i, (row, s, n) in enumerate(zip(positions, secs.tolist(), nsecs.tolist())):
         pt = JointTrajectoryPoint()
         pt.positions = float64_array(row)
+        if traj.velocities is not None:
+            pt.velocities = float64_array(traj.velocities[i])
+        if traj.accelerations is not None:
+            pt.accelerations = float64_array(traj.accelerations[i])
         pt.time_from_start = Duration(sec=s, nanosec=n)
         points.append(pt)
     msg.points = points
@@ -149,7 +154,9 @@ def trajectory_from_msg(msg, object_poses=None, holding: Sequence[str] | None = 
     object_poses = np.asarray(object_poses, dtype=float).reshape(-1, 7)
     if len(object_poses) != n:
         raise ValueError(f"{len(object_poses)} object poses for {n} trajectory points")
-    return Trajectory(names, times, positions, object_poses, list(holding or []))
+    return Trajectory(names, times, positions, object_poses, list(holding or []),
+                      point_rows([to_numpy(r) for r in (pt.velocities for pt in msg.points)], len(names)),
+                      point_rows([to_numpy(r) for r in (pt.accelerations for pt in msg.points)], len(names)))
 
 
 def statistics_to_msg(s: PlanStatistics):

@@ -65,8 +65,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from .geometry import Pose
-from .plan import (ModeTransition, Plan, PlanStatistics, Trajectory, duration_seconds, statistics_fields,
-                   statistics_from)
+from .plan import (ModeTransition, Plan, PlanStatistics, Trajectory, duration_seconds, point_rows,
+                   statistics_fields, statistics_from)
 
 NS = 1_000_000_000
 BASE_TIME_NS = 1_735_689_600 * NS  # 2025-01-01T00:00:00Z: every bag starts here (reproducible)
@@ -338,12 +338,21 @@ class _Builder:
                                    cost=float(t.cost), comment=t.comment)
 
     def trajectory(self, traj: Trajectory, stamp_ns: int):
+        n = len(traj.times)
+        vel = self._rows(traj.velocities, n)
+        acc = self._rows(traj.accelerations, n)
         pts = [self.JointTrajectoryPoint(positions=np.ascontiguousarray(row, dtype=np.float64),
-                                         velocities=self.empty, accelerations=self.empty, effort=self.empty,
+                                         velocities=v, accelerations=a, effort=self.empty,
                                          time_from_start=self.duration(t))
-               for row, t in zip(np.asarray(traj.positions, dtype=float), np.asarray(traj.times, dtype=float))]
+               for row, t, v, a in zip(np.asarray(traj.positions, dtype=float), np.asarray(traj.times, dtype=float),
+                                       vel, acc)]
         return self.JointTrajectory(header=self.header(stamp_ns, WORLD_FRAME), joint_names=list(traj.joint_names),
                                     points=pts)
+
+    def _rows(self, values: np.ndarray | None, n: int) -> list[np.ndarray]:
+        if values is None:
+            return [self.empty] * n
+        return [np.ascontiguousarray(row, dtype=np.float64) for row in np.asarray(values, dtype=float)]
 
     def joint_state(self, ns: int, names: list[str], pos: np.ndarray, vel: np.ndarray):
         return self.JointState(header=self.header(ns), name=names, position=np.ascontiguousarray(pos),
@@ -552,11 +561,14 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
         raise BagError(f"{path} has no {TOPIC_REQUEST if request is None else TOPIC_TRAJECTORY}")
     n = len(trajectory.points)
     times = np.array([duration_seconds(p.time_from_start) for p in trajectory.points], dtype=float)
-    positions = np.array([p.positions for p in trajectory.points], dtype=float).reshape(n, len(trajectory.joint_names))
+    joints = len(trajectory.joint_names)
+    positions = np.array([p.positions for p in trajectory.points], dtype=float).reshape(n, joints)
     if object_poses is None or len(object_poses) != n:
         object_poses = np.full((n, 7), np.nan)
     holding = _unrle(json.loads(read_custom_data(path).get("gmam.holding", "[]")))
-    traj = Trajectory(list(trajectory.joint_names), times, positions, object_poses.reshape(n, 7), holding)
+    traj = Trajectory(list(trajectory.joint_names), times, positions, object_poses.reshape(n, 7), holding,
+                      point_rows([p.velocities for p in trajectory.points], joints),
+                      point_rows([p.accelerations for p in trajectory.points], joints))
     return request, Plan(transitions, traj, statistics or PlanStatistics())
 
 

@@ -20,6 +20,7 @@ SigEdge = tuple[ArmSet, ArmSet]
 ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 ARM_SIDES = ("left", "right")
+ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 # Set by rclpy itself on every node; they reach the cell's dictionary when given with -p.
 ROS_OWNED = ("use_sim_time", "start_type_description_service")
 ROS_OWNED_PREFIXES = ("qos_overrides.",)
@@ -75,6 +76,10 @@ class PlannerParams:
     goal_tolerance: float = 0.05
     bag_dir: str = "~/.local/share/gmam_planner/bags"
     warm_up: bool = False  # planner node: load (else compute and save) the warm cache at start-up
+    # execution timing of the returned trajectory (the search and its statistics keep the
+    # paper's model: the URDF velocity limits, instant velocity changes)
+    velocity_scaling: float = 1.0  # fraction of the URDF velocity limits, (0, 1]
+    max_acceleration: tuple[float, ...] | None = None  # rad/s^2 per joint s0..w2; None = unlimited
 
 
 @dataclass(frozen=True)
@@ -263,7 +268,30 @@ def _parse_planner(params: Params) -> PlannerParams:
         goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True),
         bag_dir=get_str(params, "planner.bag_dir", d.bag_dir),
         warm_up=get_bool(params, "planner.warm_up", d.warm_up),
+        velocity_scaling=get_float(params, "planner.velocity_scaling", d.velocity_scaling, lo=0.0, hi=1.0,
+                                   lo_open=True),
+        max_acceleration=_parse_max_acceleration(params),
     )
+
+
+def _parse_max_acceleration(params: Params) -> tuple[float, ...] | None:
+    """``planner.max_acceleration``: one value for every joint, or one per joint s0..w2;
+    ``[0.0]`` or absent means no limit (the paper's timing)."""
+    name = "planner.max_acceleration"
+    if name not in params:
+        return None
+    value = params[name]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value]
+    values = get_vector({name: value}, name)
+    if values == [0.0]:
+        return None
+    if len(values) not in (1, len(ARM_JOINTS)):
+        raise ParameterError(name, params[name], f"expected 1 value or {len(ARM_JOINTS)} (joints "
+                                                 f"{' '.join(ARM_JOINTS)}), got {len(values)}")
+    if not all(v > 0 for v in values):
+        raise ParameterError(name, params[name], "accelerations must be > 0 ([0.0] = no limit)")
+    return tuple(values * len(ARM_JOINTS) if len(values) == 1 else values)
 
 
 def known_names(arms: tuple[str, ...], robots: tuple[str, ...], obstacles: tuple[str, ...]) -> list[str]:

@@ -7,6 +7,7 @@ time-parameterised :class:`Trajectory` over the joints of every arm.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from typing import Sequence
 
 import numpy as np
 
@@ -32,6 +33,10 @@ class Trajectory:
     positions: np.ndarray
     object_poses: np.ndarray
     holding: list[str] = field(default_factory=list)
+    # (T, J) when the trajectory is timed with acceleration limits; None otherwise (velocity
+    # changes at every point are instant in the paper's model, so there is none to give)
+    velocities: np.ndarray | None = None
+    accelerations: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -39,6 +44,14 @@ class Trajectory:
 
     def object_pose(self, i: int) -> Pose:
         return Pose.of(self.object_poses[i, :3], self.object_poses[i, 3:])
+
+
+def point_rows(rows: Sequence, joints: int) -> np.ndarray | None:
+    """(N, J) from the N points' velocities or accelerations; None unless every point has J
+    values (a trajectory in the paper's timing has none)."""
+    if not len(rows) or any(len(r) != joints for r in rows):
+        return None
+    return np.array([np.asarray(r, dtype=float) for r in rows], dtype=float).reshape(len(rows), joints)
 
 
 @dataclass

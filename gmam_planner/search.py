@@ -43,7 +43,7 @@ import numpy as np
 from .expansion import GOAL, START, START_POSE, GOAL_POSE, Deadline, Expander, Node, SearchTimeout
 from .plan import ModeTransition, Plan, PlanStatistics
 from .shortcut import shortcut_plan
-from .timing import time_segments
+from .timing import cell_timing, time_segments
 
 SUCCESS, TIMEOUT, EXHAUSTED = "success", "timeout", "exhausted"
 
@@ -162,8 +162,20 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
                                           tr.cost, tr.comment))
         t += tr.cost
     trajectory = time_segments(expander.wc, segments)
-    statistics.transitions = len(transitions)
+    # the paper's path quality, which the search's costs add up to
     statistics.path_duration = trajectory.duration
+    statistics.transitions = len(transitions)
+    timing = cell_timing(expander.wc)
+    if not timing.is_paper_model:
+        # the stages take the trajectory's own times; their costs stay the search's
+        ends: list[float] = []
+        trajectory = time_segments(expander.wc, segments, timing=timing, segment_ends=ends)
+        i, start = 0, 0.0
+        for tr, stage in zip((tr for _, tr in steps), transitions):
+            i += len(tr.segments)
+            end = ends[i - 1] if i else 0.0
+            stage.start_time, stage.end_time = start, end
+            start = end
     return Plan(transitions, trajectory, statistics)
 
 

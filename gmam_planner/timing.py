@@ -11,6 +11,11 @@ consecutive points are at most ``max_step`` (0.1 rad) apart in every joint; dens
 straight piece does not change its duration, so :func:`path_duration` of the raw waypoints
 equals the duration of the timed trajectory.  The object pose at every point is the
 segment's fixed pose, or follows the first holding arm's grasp.
+
+For execution on a real arm the trajectory can be timed otherwise (``planner.velocity_scaling``
+and ``planner.max_acceleration``): the velocity limits scaled, and with acceleration limits
+every segment timed from rest to rest by :mod:`accel_timing`, with velocities and
+accelerations at the points.  The search's costs keep the paper's model either way.
 """
 from __future__ import annotations
 
@@ -20,6 +25,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .accel_timing import rest_to_rest
 from .geometry import Pose
 from .plan import Trajectory
 
@@ -81,33 +87,59 @@ def holder_label(holding: dict[str, Pose] | Sequence[str], arms: Sequence[str]) 
     return "+".join(a for a in arms if a in holding)
 
 
+@dataclass(frozen=True)
+class ExecutionTiming:
+    """How the returned trajectory is timed: the velocity limits times ``velocity_scaling``;
+    ``max_acceleration`` (J,) rad/s^2, or None for instant velocity changes (the paper's)."""
+
+    velocity_scaling: float = 1.0
+    max_acceleration: np.ndarray | None = None
+
+    @property
+    def is_paper_model(self) -> bool:
+        return self.velocity_scaling == 1.0 and self.max_acceleration is None
+
+
 def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
                       joint_names: Sequence[str], vmax: np.ndarray,
                       object_from_grasp: ObjectFromGrasp | None = None,
-                      max_step: float = MAX_STEP, dof: int = 7) -> Trajectory:
+                      max_step: float = MAX_STEP, dof: int = 7,
+                      timing: ExecutionTiming = ExecutionTiming(),
+                      segment_ends: list[float] | None = None) -> Trajectory:
     """One :class:`Trajectory` through all segments in sequence.
 
     ``joint_names``/``vmax`` (J,) cover ``arms`` in order, ``dof`` joints each.  Consecutive
     segments share their boundary point (a segment's first point equals the previous one's
     last); the duplicate is dropped so times strictly increase, except where a segment has a
-    single point.  ``object_from_grasp`` is needed when a segment holds the object.
+    single point.  ``object_from_grasp`` is needed when a segment holds the object.  With
+    ``timing.max_acceleration`` the trajectory carries velocities and accelerations.  The
+    end time of every segment is appended to ``segment_ends`` when given.
     """
-    vmax = np.asarray(vmax, dtype=float)
+    vmax = np.asarray(vmax, dtype=float) * timing.velocity_scaling
     J = len(joint_names)
     if vmax.shape != (J,):
         raise ValueError(f"vmax has shape {vmax.shape}, expected ({J},)")
+    amax = None if timing.max_acceleration is None else np.asarray(timing.max_acceleration, dtype=float)
+    if amax is not None and amax.shape != (J,):
+        raise ValueError(f"max_acceleration has shape {amax.shape}, expected ({J},)")
     arm_cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
     times: list[float] = []
     points: list[np.ndarray] = []
     poses: list[list[float]] = []
     holders: list[str] = []
+    vels: list[np.ndarray] = []
+    accs: list[np.ndarray] = []
     t = 0.0
     for seg in segments:
         w = seg.positions
         if w.shape[1] != J:
             raise ValueError(f"segment has {w.shape[1]} joints, expected {J}")
         dense = densify(w, max_step)
-        durations = piece_durations(dense, vmax)
+        if amax is None:
+            durations = piece_durations(dense, vmax)
+        else:
+            timed = rest_to_rest(dense, vmax, amax)
+            durations = np.diff(timed.times)
         label = holder_label(seg.holding, arms)
         carrier = None
         if seg.object_pose is None:
@@ -138,9 +170,18 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
             points.append(q.copy())
             poses.append(pose.as_list() if pose is not None else [math.nan] * 7)
             holders.append(label)
+            if amax is not None:
+                vels.append(timed.velocities[i])
+                accs.append(timed.accelerations[i])
+        if segment_ends is not None:
+            segment_ends.append(t)
     positions = np.array(points, dtype=float).reshape(-1, J)
+    extra = {}
+    if amax is not None:
+        extra = {"velocities": np.array(vels, dtype=float).reshape(-1, J),
+                 "accelerations": np.array(accs, dtype=float).reshape(-1, J)}
     return Trajectory(list(joint_names), np.array(times, dtype=float), positions,
-                      np.array(poses, dtype=float).reshape(-1, 7), holders)
+                      np.array(poses, dtype=float).reshape(-1, 7), holders, **extra)
 
 
 def workcell_joint_names(workcell, arms: Sequence[str]) -> list[str]:
@@ -151,7 +192,18 @@ def workcell_vmax(workcell, arms: Sequence[str]) -> np.ndarray:
     return np.concatenate([workcell.velocity_limits(a) for a in arms])
 
 
-def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float = MAX_STEP) -> Trajectory:
+def cell_timing(workcell) -> ExecutionTiming:
+    """The execution timing the workcell's cell asks for (``planner.*``)."""
+    p = workcell.cell.planner
+    amax = None
+    if p.max_acceleration is not None:
+        amax = np.tile(np.asarray(p.max_acceleration, dtype=float), len(workcell.arms))
+    return ExecutionTiming(p.velocity_scaling, amax)
+
+
+def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float = MAX_STEP,
+                  timing: ExecutionTiming = ExecutionTiming(),
+                  segment_ends: list[float] | None = None) -> Trajectory:
     """:func:`time_parameterize` with the joint names, velocity limits and FK of ``workcell``.
 
     ``object_from_grasp`` runs FK, which moves that arm of the workcell (state is restored
@@ -160,9 +212,10 @@ def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float =
     arms = list(workcell.arms)
     return time_parameterize(segments, arms, workcell_joint_names(workcell, arms),
                              workcell_vmax(workcell, arms), workcell.object_pose_from_grasp,
-                             max_step=max_step, dof=workcell.dof(arms[0]))
+                             max_step=max_step, dof=workcell.dof(arms[0]), timing=timing,
+                             segment_ends=segment_ends)
 
 
-__all__ = ["MAX_STEP", "MotionSegment", "arm_path_duration", "densify", "holder_label",
+__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "arm_path_duration", "densify", "holder_label",
            "path_duration", "piece_durations", "time_parameterize", "time_segments",
            "workcell_joint_names", "workcell_vmax"]

@@ -460,3 +460,18 @@ def test_statistics_of_a_message_without_the_shortcut_fields_keep_their_defaults
     assert (s.search_time, s.expansions, s.transitions, s.path_duration, s.method) == (0.5, 3, 4, 9.0, "gmam")
     assert (s.found_transitions, s.found_path_duration, s.shortcuts) == (0, 0.0, 0)
     assert statistics_fields(s)["found_path_duration"] == 0.0
+
+
+def test_velocities_and_accelerations_of_a_timed_trajectory_read_back(tmp_path):
+    plan = make_plan()
+    n, j = plan.trajectory.positions.shape
+    rng = np.random.default_rng(9)
+    plan.trajectory.velocities = rng.uniform(-1, 1, (n, j))
+    plan.trajectory.accelerations = rng.uniform(-3, 3, (n, j))
+    path = bag.write_plan_bag(tmp_path, "timed", REQUEST, plan, URDF, joint_state_rate=20.0)
+    _, back = bag.read_plan_bag(path)
+    np.testing.assert_array_equal(back.trajectory.velocities, plan.trajectory.velocities)
+    np.testing.assert_array_equal(back.trajectory.accelerations, plan.trajectory.accelerations)
+    # the paper's timing has none, and reads back as none
+    _, bare = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "bare", REQUEST, make_plan(), URDF))
+    assert bare.trajectory.velocities is None and bare.trajectory.accelerations is None

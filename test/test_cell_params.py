@@ -152,3 +152,27 @@ def test_parameters_rclpy_owns_are_accepted(tmp_path, name, value):
     params[name] = value
     from gmam_planner.cell import cell_from_params
     assert cell_from_params(params, require_geometry=True).name == "shelves"
+
+
+@pytest.mark.parametrize("value,expected", [
+    ([4.0], (4.0,) * 7), (6, (6.0,) * 7), ([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)),
+    ([0.0], None),
+])
+def test_max_acceleration_is_one_value_or_one_per_joint(tmp_path, value, expected):
+    cell = load_cell(_shelves_with(tmp_path, max_acceleration=value), require_geometry=True)
+    assert cell.planner.max_acceleration == expected
+    assert cell.digest() == load_cell(CONFIG / "shelves.yaml").digest()  # run-time only
+    assert load_cell(CONFIG / "shelves.yaml").planner.max_acceleration is None  # default: the paper's
+
+
+@pytest.mark.parametrize("name,value,fragment", [
+    ("max_acceleration", [1.0, 2.0], "expected 1 value or 7"),
+    ("max_acceleration", [4.0, -1.0, 4.0, 4.0, 4.0, 4.0, 4.0], "must be > 0"),
+    ("max_acceleration", "fast", "list of numbers"),
+    ("velocity_scaling", 0.0, "must be > 0.0"),
+    ("velocity_scaling", 1.5, "must be <= 1.0"),
+])
+def test_bad_execution_timing_names_the_parameter(tmp_path, name, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_with(tmp_path, **{name: value}), require_geometry=True)
+    assert info.value.name == f"planner.{name}" and fragment in str(info.value)

@@ -172,3 +172,16 @@ def test_roadmap_2000_vertices_converts_in_milliseconds():
     np.testing.assert_array_equal(back.vertices, r.vertices)
     print(f"roadmap 2000x7 + 20000 edges: to_msg {best_to * 1e3:.3f} ms, from_msg {best_from * 1e3:.3f} ms")
     assert best_to < 0.02 and best_from < 0.02  # generous on a loaded 2-core machine
+
+
+def test_velocities_and_accelerations_travel_with_the_trajectory():
+    plan = make_plan()
+    n, j = plan.trajectory.positions.shape
+    plan.trajectory.velocities = np.linspace(-1, 1, n * j).reshape(n, j)
+    plan.trajectory.accelerations = np.linspace(3, -3, n * j).reshape(n, j)
+    _, traj, _ = pc.plan_to_msgs(plan)
+    traj = deserialize_message(serialize_message(traj), type(traj))
+    back = pc.trajectory_from_msg(traj)
+    np.testing.assert_array_equal(back.velocities, plan.trajectory.velocities)
+    np.testing.assert_array_equal(back.accelerations, plan.trajectory.accelerations)
+    assert pc.trajectory_from_msg(pc.trajectory_to_msg(make_plan().trajectory)).velocities is None

@@ -25,6 +25,7 @@ from gmam_planner.queries import random_queries
 from gmam_planner.workcell import Workcell
 
 PARAMS = CONFIG / "shelves.yaml"
+AMAX = (3.0, 3.0, 4.0, 4.0, 6.0, 6.0, 6.0)  # rad/s^2, joints s0..w2
 
 
 @pytest.fixture(scope="module")
@@ -36,9 +37,12 @@ def session(tmp_path_factory, ros_env):
     tmp = tmp_path_factory.mktemp("nodes")
     query = tmp / "query.json"
     query.write_text(json.dumps({"start": start.as_list(), "goal": goal.as_list()}))
-    bag_cell = tmp / "cell.yaml"  # the shipped cell, bags redirected into the test's folder
+    # the shipped cell, bags redirected into the test's folder, the trajectory timed for a real
+    # arm (acceleration limits per joint, as rcl passes a double array)
+    bag_cell = tmp / "cell.yaml"
     doc = yaml.safe_load(PARAMS.read_text())
-    doc["/**"]["ros__parameters"].setdefault("planner", {})["bag_dir"] = str(tmp / "bags")
+    doc["/**"]["ros__parameters"].setdefault("planner", {}).update(
+        bag_dir=str(tmp / "bags"), max_acceleration=list(AMAX))
     bag_cell.write_text(yaml.safe_dump(doc))
     log = tmp / "nodes.log"
     with open(log, "w") as out, Launch(bag_cell, out=out, env=ros_env) as launch:
@@ -101,6 +105,21 @@ def test_service_plan_is_valid_and_bag_reads_back(session):
     np.testing.assert_allclose(recorded.trajectory.positions, traj.positions)
     np.testing.assert_allclose(recorded.trajectory.times, traj.times, atol=1e-9)
     assert [t.kind for t in recorded.transitions] == solve["transitions"]
+    np.testing.assert_allclose(recorded.trajectory.velocities, z["velocities"])
+    np.testing.assert_allclose(recorded.trajectory.accelerations, z["accelerations"])
+
+
+def test_service_trajectory_is_timed_within_the_cells_acceleration_limits(session):
+    from gmam_planner.accel_timing import point_accelerations
+    cell, wc, artifacts, start, goal, results, tmp, *_ = session
+    assert results["solve"]["success"]
+    z = np.load(tmp / "plan.npz")
+    assert z["velocities"].shape == z["accelerations"].shape == z["positions"].shape
+    limit = np.tile(AMAX, len(cell.arms)) * (1 + 1e-5)  # times travel as integer nanoseconds
+    assert np.all(np.abs(point_accelerations(z["positions"], z["times"])) <= limit)
+    assert np.all(np.abs(z["accelerations"]) <= limit)
+    assert not z["velocities"][0].any() and not z["velocities"][-1].any()
+    assert z["times"][-1] > results["solve"]["path_duration"]  # ramps: longer than the paper's timing
 
 
 def test_service_bag_reads_back_with_mcap_too(session):

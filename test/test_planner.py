@@ -166,6 +166,37 @@ def test_warm_started_plan_is_the_cold_plan(setup, gmam_result):
     assert again.plan.statistics.expansions == cold.plan.statistics.expansions
 
 
+def test_acceleration_limited_timing_times_the_same_plan_for_a_real_arm(setup, gmam_result, monkeypatch):
+    """planner.max_acceleration and planner.velocity_scaling change the trajectory's timing
+    only: the same points, within the scaled velocity limits and the acceleration limits,
+    with velocities and accelerations; the stages follow its times; the search and the
+    paper's path quality are unchanged."""
+    import dataclasses
+    from gmam_planner.accel_timing import interval_velocities, point_accelerations
+    cell, wc, artifacts, planner, queries = setup
+    paper, _ = gmam_result
+    start, goal = queries[0]
+    amax = (3.0, 3.0, 4.0, 4.0, 6.0, 6.0, 6.0)
+    monkeypatch.setattr(wc, "cell", dataclasses.replace(
+        cell, planner=dataclasses.replace(cell.planner, max_acceleration=amax, velocity_scaling=0.5)))
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5))
+    assert result.status == Status.SUCCESS, result.message
+    plan, tr = result.plan, result.plan.trajectory
+    assert np.array_equal(tr.positions, paper.plan.trajectory.positions)
+    assert [t.cost for t in plan.transitions] == [t.cost for t in paper.plan.transitions]
+    assert plan.statistics.path_duration == paper.plan.statistics.path_duration
+    assert tr.duration > 2 * paper.plan.trajectory.duration  # half the speed, and ramps
+    vmax = np.concatenate([wc.velocity_limits(a) for a in cell.arms]) * 0.5
+    a_lim = np.tile(amax, len(cell.arms))
+    assert np.all(np.abs(interval_velocities(tr.positions, tr.times)) <= vmax * (1 + 1e-9))
+    assert np.all(np.abs(point_accelerations(tr.positions, tr.times)) <= a_lim * (1 + 1e-9))
+    assert tr.velocities.shape == tr.accelerations.shape == tr.positions.shape
+    assert not tr.velocities[0].any() and not tr.velocities[-1].any()
+    assert plan.transitions[0].start_time == 0.0 and plan.transitions[-1].end_time == tr.duration
+    for a, b in zip(plan.transitions[:-1], plan.transitions[1:]):
+        assert a.end_time == b.start_time and a.end_time in tr.times
+
+
 @pytest.mark.parametrize("method", ["random_mmp", "random_mmp_roadmap"])
 def test_random_mmp_solves_a_shelves_query(setup, method):
     """Random-MMP with RRT-Connect motions, and over the PRM* roadmaps: both give plans that

@@ -38,6 +38,10 @@ def summary(res) -> dict:
                          "comment": t.comment}
                         for t in res.transitions],
         "trajectory_points": len(res.trajectory.points),
+        # the execution timing; the paper's path_duration unless the cell sets
+        # planner.velocity_scaling or planner.max_acceleration
+        "trajectory_duration": (duration_seconds(res.trajectory.points[-1].time_from_start)
+                                if res.trajectory.points else 0.0),
     }
 
 
@@ -50,6 +54,9 @@ def print_summary(out: dict) -> None:
     if out["success"]:
         print(f"  search {s['search_time']:.2f} s, {s['expansions']} expansions, {s['transitions']} transitions, "
               f"path duration {s['path_duration']:.2f} s, {out['trajectory_points']} trajectory points")
+        if abs(out["trajectory_duration"] - s["path_duration"]) > 5e-3:
+            print(f"  trajectory timed for execution: {out['trajectory_duration']:.2f} s "
+                  f"(planner.velocity_scaling / planner.max_acceleration)")
         if s["shortcuts"]:
             print(f"  as found: {s['found_transitions']} transitions, {s['found_path_duration']:.2f} s; "
                   f"{s['shortcuts']} mode-level shortcut(s)")

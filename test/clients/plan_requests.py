@@ -64,12 +64,14 @@ def main() -> int:
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3, record=True), 200.0)
     results["solve"] = {"success": res.success, "status": res.status, "message": res.message,
                         "bag_path": res.bag_path, "points": len(res.trajectory.points),
-                        "transitions": [t.kind for t in res.transitions]}
+                        "transitions": [t.kind for t in res.transitions],
+                        "path_duration": res.statistics.path_duration}
     if res.success:
         plan = plan_from_response(res)
         np.savez(out_dir / "plan.npz", times=plan.trajectory.times, positions=plan.trajectory.positions,
                  object_poses=plan.trajectory.object_poses, joint_names=np.array(plan.trajectory.joint_names),
-                 holding=np.array(plan.trajectory.holding))
+                 holding=np.array(plan.trajectory.holding), velocities=plan.trajectory.velocities,
+                 accelerations=plan.trajectory.accelerations)
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}

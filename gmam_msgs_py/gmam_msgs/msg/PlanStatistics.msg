@@ -4,6 +4,9 @@ float64 search_time
 # G_MAM: nodes expanded; Random-MMP: tree iterations.
 uint32 expansions
 uint32 transitions
+# The paper's path quality (s): the plan at the URDF velocity limits, velocity changing
+# instantly.  The trajectory's own timing (planner.velocity_scaling, planner.max_acceleration)
+# can be longer; by default it is this.
 float64 path_duration
 uint32 collision_checks
 string method
