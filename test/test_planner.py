@@ -197,6 +197,20 @@ def test_acceleration_limited_timing_times_the_same_plan_for_a_real_arm(setup, g
         assert a.end_time == b.start_time and a.end_time in tr.times
 
 
+def test_the_readme_plan_example_is_solved(setup):
+    """The `gmam plan` line of the README (the shelves cell) plans, so the example cannot rot."""
+    import re
+    from gmam_planner.ros_client import pose_from_values
+    cell, wc, artifacts, planner, queries = setup
+    readme = (ROOT / "README.md").read_text()
+    (line,) = [ln for ln in readme.splitlines() if ln.startswith("gmam plan --params config/shelves.yaml")]
+    start, goal = (pose_from_values([float(v) for v in re.search(rf"--{f} (\S+)", line).group(1).split(",")])
+                   for f in ("start", "goal"))
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 0))
+    assert result.status == Status.SUCCESS, result.message
+    assert not check_plan(cell, wc, planner.home, result.plan, start, goal, cell.planner.goal_tolerance)
+
+
 @pytest.mark.parametrize("method", ["random_mmp", "random_mmp_roadmap"])
 def test_random_mmp_solves_a_shelves_query(setup, method):
     """Random-MMP with RRT-Connect motions, and over the PRM* roadmaps: both give plans that
