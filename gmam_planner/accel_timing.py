@@ -9,13 +9,13 @@ the change of velocity over the mean of its two intervals,
 point and after the last (``V_{-1} = V_N = 0`` over an interval of zero length).  Per joint,
 ``|V| <= v_max`` on every interval and ``|A| <= a_max`` at every point.
 
-In rates ``r_i = 1 / dt_i`` the bound at a point is, per joint, two quadratic inequalities
-in the rate of one interval given the other's, so the fastest rate an interval may take next to
-a known one has a closed form.  A forward pass from rest (fastest rates accelerating) and a
+In rates ``r_i = 1 / dt_i`` the bound at a point is, per joint, a quadratic inequality in
+the rate of one interval given the other's, so the fastest rate an interval may take next to a
+known one has a closed form.  A forward pass from rest (fastest rates accelerating) and a
 backward pass from rest (decelerating) give the profile, their minimum taken per interval, as
-the forward-backward speed planners of CNC machines and mobile robots do; a repair sweep
-lowers the faster interval of any point still above the bound, and a last uniform stretch of
-the whole segment guarantees it.
+the forward-backward speed planners of CNC machines and mobile robots do.  Should a point
+still exceed the bound, a uniform stretch of the whole segment brings it within (not needed
+by any segment of the tests or the measured plans, but the bound must not rest on that).
 """
 from __future__ import annotations
 
@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-REPAIR_SWEEPS = 20  # repair sweeps before the uniform fallback
 SLACK = 1.0 + 1e-9  # tolerance on the bound, for rounding
 
 
@@ -49,39 +48,20 @@ def _point_accelerations(d: np.ndarray, dt: np.ndarray) -> np.ndarray:
     return dv / mean[:, None]
 
 
-def fastest_rate(e: np.ndarray, c: np.ndarray, h: float, alpha: np.ndarray, cap: float,
-                 speeding_up_only: bool = False) -> float:
-    """The largest rate x <= ``cap`` of an interval of displacement ``e`` (J,) whose point
-    with a known neighbour interval (velocity ``c`` (J,), duration ``h``; 0 and 0 at rest)
-    stays within the bound: per joint ``|e x - c| <= alpha (h + 1/x)``, alpha = a_max / 2.
-
-    Times x: ``|e x^2 - c x| <= alpha (h x + 1)``.  Accelerating, x <= the positive root of
-    ``|e| x^2 - (c' + alpha h) x - alpha``; decelerating, x outside the roots of
-    ``|e| x^2 - (c' - alpha h) x + alpha`` (c' = c with e's sign folded in).
+def fastest_rate(e: np.ndarray, c: np.ndarray, h: float, alpha: np.ndarray, cap: float) -> float:
+    """The largest rate x <= ``cap`` of an interval of displacement ``e`` (J,) next to a known
+    interval (velocity ``c`` (J,), duration ``h``; 0 and 0 at rest) such that no joint speeds
+    up by more than the bound allows: per joint ``e' x - c' <= alpha (h + 1/x)``, with
+    alpha = a_max / 2 and ``e' = |e|``, ``c'`` = c with e's sign folded in.  Times x, that is
+    x <= the positive root of ``e' x^2 - (c' + alpha h) x - alpha``.  Slowing down towards a
+    slower neighbour is the other pass's speeding up.
     """
-    sign = np.where(e < 0, -1.0, 1.0)
-    ea, ca = np.abs(e), c * sign
-    cands = [cap]
+    ea, ca = np.abs(e), c * np.where(e < 0, -1.0, 1.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        b1 = ca + alpha * h
-        r1 = np.where(ea > 0, (b1 + np.sqrt(b1 * b1 + 4 * ea * alpha)) / (2 * ea),
-                      np.where(np.abs(c) > alpha * h, alpha / (np.abs(c) - alpha * h), np.inf))
-        b2 = ca - alpha * h
-        disc = b2 * b2 - 4 * ea * alpha
-        real = (ea > 0) & (b2 > 0) & (disc >= 0)
-        root = np.sqrt(np.where(real, disc, 0.0))
-        rlo = np.where(real, (b2 - root) / (2 * np.where(ea > 0, ea, 1.0)), np.inf)
-        rhi = np.where(real, (b2 + root) / (2 * np.where(ea > 0, ea, 1.0)), np.inf)
-    for r in (r1, rlo, rhi):
-        cands.extend(float(x) for x in r[np.isfinite(r)] if 0 < x < cap)
-    if speeding_up_only:
-        # the passes: how much faster than its neighbour an interval may move; slowing down
-        # towards a slower neighbour is the other pass's speeding up
-        return float(min(cap, np.min(r1)))
-    for x in sorted(set(cands), reverse=True):
-        if np.all(np.abs(e * x - c) <= alpha * (h + 1.0 / x) * SLACK):
-            return x
-    return min(cands) * 0.5  # not reached: small rates are always within the bound
+        b = ca + alpha * h
+        roots = np.where(ea > 0, (b + np.sqrt(b * b + 4 * ea * alpha)) / (2 * ea),
+                         np.where(np.abs(c) > alpha * h, alpha / (np.abs(c) - alpha * h), np.inf))
+    return float(min(cap, np.min(roots)))
 
 
 def corner_caps(d: np.ndarray, amax: np.ndarray) -> np.ndarray:
@@ -122,32 +102,15 @@ class _Profile:
         r = self.cap.copy()
         for k in range(self.m):
             c, h = self._neighbour(r, k - 1)
-            r[k] = fastest_rate(self.d[k], c, h, self.alpha, self.cap[k], speeding_up_only=True)
+            r[k] = fastest_rate(self.d[k], c, h, self.alpha, self.cap[k])
         return r
 
     def backward(self) -> np.ndarray:
         r = self.cap.copy()
         for k in range(self.m - 1, -1, -1):
             c, h = self._neighbour(r, k + 1)
-            r[k] = fastest_rate(self.d[k], c, h, self.alpha, self.cap[k], speeding_up_only=True)
+            r[k] = fastest_rate(self.d[k], c, h, self.alpha, self.cap[k])
         return r
-
-    def repair(self, r: np.ndarray) -> bool:
-        """Lower the faster interval of every point above the bound; False if none was."""
-        changed = False
-        for i in range(self.m + 1):
-            over = np.max(np.abs(_point_accelerations(self.d[max(i - 1, 0):i + 1],
-                                                      1.0 / r[max(i - 1, 0):i + 1]))[1 if i > 0 else 0]
-                          / (2 * self.alpha)) if self.m else 0.0
-            if over <= SLACK:
-                continue
-            fast = i if i < self.m and (i == 0 or r[i] * np.max(np.abs(self.d[i]))
-                                        >= r[i - 1] * np.max(np.abs(self.d[i - 1]))) else i - 1
-            other = i - 1 if fast == i else i
-            c, h = self._neighbour(r, other)
-            r[fast] = min(r[fast], fastest_rate(self.d[fast], c, h, self.alpha, self.cap[fast]))
-            changed = True
-        return changed
 
 
 def rest_to_rest(positions: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> TimedSegment:
@@ -166,11 +129,8 @@ def rest_to_rest(positions: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> T
         return TimedSegment(np.zeros(n), velocities, accelerations)
     d = d_all[moving]
     prof = _Profile(d, np.minimum(1.0 / np.max(np.abs(d) / vmax, axis=1), corner_caps(d, amax)), amax)
-    r = np.minimum(prof.forward(), prof.backward())
-    for _ in range(REPAIR_SWEEPS):
-        if not prof.repair(r):
-            break
-    dt = 1.0 / r
+    dt = 1.0 / np.minimum(prof.forward(), prof.backward())
+    # the guarantee: stretching every interval by c divides every A by c^2 (and every V by c)
     over = np.max(np.abs(_point_accelerations(d, dt)) / amax, axis=1)
     if over.max() > SLACK:
         dt = dt * float(np.sqrt(over.max()))
