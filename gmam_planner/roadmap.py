@@ -290,17 +290,17 @@ class RoadmapGraph:
         return None
 
     def _astar(self, s: int, g: int, qg: np.ndarray, point, extra, invalid) -> list[int] | None:
+        # the hot loop of every query: plain Python floats and local names
+        n, adj = self.n, self.adj
+        hv = np.linalg.norm(self.vertices - qg, axis=1).tolist() if n else []
+        htemp = {i: float(np.linalg.norm(point(i) - qg)) for i in (s, g, *extra) if i >= n}
         gscore: dict[int, float] = {s: 0.0}
         parent: dict[int, int] = {}
         closed: set[int] = set()
-        hv = np.linalg.norm(self.vertices - qg, axis=1) if self.n else np.zeros(0)
-
-        def h(i: int) -> float:
-            return float(hv[i]) if i < self.n else float(np.linalg.norm(point(i) - qg))
-
-        heap = [(h(s), 0.0, s)]
+        push, pop, inf = heapq.heappush, heapq.heappop, math.inf
+        heap = [(hv[s] if s < n else htemp[s], 0.0, s)]
         while heap:
-            _, gu, u = heapq.heappop(heap)
+            _, gu, u = pop(heap)
             if u in closed:
                 continue
             if u == g:
@@ -309,18 +309,18 @@ class RoadmapGraph:
                     route.append(parent[route[-1]])
                 return route[::-1]
             closed.add(u)
-            nbrs = self.adj[u] if u < self.n else []
+            nbrs = adj[u] if u < n else []
             more = extra.get(u)
             for v, c in (nbrs + more if more else nbrs):
                 if v in closed:
                     continue
-                if invalid and (min(u, v), max(u, v)) in invalid:
+                if invalid and ((u, v) if u < v else (v, u)) in invalid:
                     continue
                 nd = gu + c
-                if nd < gscore.get(v, math.inf):
+                if nd < gscore.get(v, inf):
                     gscore[v] = nd
                     parent[v] = u
-                    heapq.heappush(heap, (nd + h(v), nd, v))
+                    push(heap, (nd + (hv[v] if v < n else htemp[v]), nd, v))
         return None
 
 
