@@ -327,7 +327,11 @@ class _Builder:
             goal_tolerance=float(_field(request, "goal_tolerance", 0.0) or 0.0),
             method=str(_field(request, "method", "") or ""),
             timeout=float(_field(request, "timeout", 0.0) or 0.0),
-            seed=int(_field(request, "seed", 0) or 0))
+            seed=int(_field(request, "seed", 0) or 0),
+            start_state=self.JointState(
+                header=self.header(0), name=[str(n) for n in _field(request, "start_joint_names", ()) or ()],
+                position=np.asarray(list(_field(request, "start_joint_positions", ()) or ()), dtype=np.float64),
+                velocity=self.empty, effort=self.empty))
 
     def statistics(self, s: PlanStatistics):
         return self.PlanStatistics(**statistics_fields(s))
@@ -545,7 +549,9 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
         if topic == TOPIC_REQUEST:
             request = {"object_start": _pose_of(msg.object_start), "object_goal": _pose_of(msg.object_goal),
                        "goal_tolerance": float(msg.goal_tolerance), "method": msg.method,
-                       "timeout": float(msg.timeout), "seed": int(msg.seed)}
+                       "timeout": float(msg.timeout), "seed": int(msg.seed),
+                       "start_joint_names": list(msg.start_state.name),
+                       "start_joint_positions": [float(v) for v in msg.start_state.position]}
         elif topic == TOPIC_STATISTICS:
             statistics = statistics_from(msg)
         elif topic == TOPIC_TRAJECTORY:

@@ -212,6 +212,8 @@ class Expander:
         # roadmap vertices and can lie where no roadmap vertex is in straight reach
         self.fallback = fallback
         self._fallback_on = False
+        # transitions before the search's start node: the arms' way home (Planner, homing)
+        self.prelude: list[Transition] = []
         # G_MAM's candidate order: among the non-goal candidates, those whose new grasps can
         # also hold the object at the goal pose come first (an arm that takes the object with
         # a grasp the goal does not admit has to regrasp it somewhere on the way)
@@ -1057,6 +1059,38 @@ class Expander:
             return self._fail()
         cost = sum(path_duration(s.positions, self.vmax_all) for s in segments)
         return Transition("", "", (), parent.state, child.state, segments, cost)
+
+    def homing(self, start: dict[str, np.ndarray]) -> Transition | None:
+        """The motion that brings the arms from ``start`` (every arm's configuration) home, the
+        object resting at the query's start: one arm at a time, the others standing still,
+        each arm that can go first going first; its routes are checked at FINE_RESOLUTION
+        (the plan's first stage is not re-verified).  None when some arm cannot get home."""
+        current = {a: np.asarray(start[a], dtype=float).copy() for a in self.arms}
+        waiting = [a for a in self.arms if _qkey(current[a]) != _qkey(self.home[a])]
+        segments: list[MotionSegment] = []
+        moved: list[str] = []
+        self._fine_mode, self._fallback_on = True, self.fallback is not None
+        try:
+            while waiting:
+                for arm in waiting:
+                    fixed = {a: current[a] for a in self.arms if a != arm}
+                    wps, _ = self._single_motion(arm, current[arm], self.home[arm], fixed, self.query.start,
+                                                 {}, None, [], None, None)
+                    if wps is not None:
+                        break
+                else:
+                    return None
+                cols = [np.concatenate([current[a] if a != arm else q for a in self.arms]) for q in wps]
+                segments.append(MotionSegment(np.array(cols), {}, self.query.start))
+                current[arm] = self.home[arm].copy()
+                waiting.remove(arm)
+                moved.append(arm)
+        finally:
+            self._fine_mode, self._fallback_on = False, False
+            self.wc.set_configs(self.home)
+        cost = sum(path_duration(seg.positions, self.vmax_all) for seg in segments)
+        return Transition("move", "homing", tuple(moved), START, START, segments, cost,
+                          f"{', '.join(moved)} to home from the request's start_state")
 
     def _single_motion(self, arm, q_start, q_goal, fixed, obj_pose, still, carry, contact_at, prefix, suffix):
         """(waypoints, None) of one arm's motion (Cartesian prefix, roadmap, Cartesian

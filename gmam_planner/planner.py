@@ -40,6 +40,7 @@ from .expansion import GOAL_POSE, START_POSE, Deadline, Expander, Query, SearchT
 from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
+from .request import PlanningRequest, RequestError, away_from_home, start_configurations
 from .roadmap import RoadmapGraph
 from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
 from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
@@ -65,16 +66,6 @@ class Status(enum.IntEnum):
 
 
 @dataclass
-class PlanningRequest:
-    object_start: Pose
-    object_goal: Pose
-    goal_tolerance: float = 0.0  # m; 0 = cell default
-    method: str = "gmam"
-    timeout: float = 0.0  # s; 0 = cell default
-    seed: int = 0
-
-
-@dataclass
 class PlanResult:
     status: Status
     message: str
@@ -85,12 +76,6 @@ class PlanResult:
     @property
     def success(self) -> bool:
         return self.status == Status.SUCCESS
-
-
-class RequestError(ValueError):
-    def __init__(self, field: str, reason: str):
-        self.field, self.reason = field, reason
-        super().__init__(f"{field}: {reason}")
 
 
 class Planner:
@@ -248,6 +233,17 @@ class Planner:
             what = ", ".join(sorted({b if a == "object" else a for a, b, _ in pairs})) or "the workcell"
             raise RequestError(field, f"the object at this pose on '{surface}' collides with {what}")
 
+    def _check_start_state(self, req, start: Pose) -> dict[str, np.ndarray]:
+        """Every arm's start configuration (home unless the request gives it), checked."""
+        configs = start_configurations(self.wc, list(self.cell.arms), self.home,
+                                       getattr(req, "start_joint_names", ()) or (),
+                                       getattr(req, "start_joint_positions", ()) or ())
+        if away_from_home(configs, self.home) and not self.wc.state_valid(configs, start, None):
+            pairs = sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})
+            raise RequestError("start_state", "the arms are in collision there (" + ("; ".join(pairs) or "contact")
+                               + "); they must be free of each other, the cell and the object")
+        return configs
+
     @staticmethod
     def _number(field: str, value, default: float) -> float:
         try:
@@ -295,6 +291,7 @@ class Planner:
         deadline = Deadline(timeout)
         start = self._check_pose("object_start", req.object_start)
         goal = self._check_pose("object_goal", req.object_goal)
+        configs = self._check_start_state(req, start)
         rng = np.random.default_rng(seed % (2 ** 63))
         # online query resolution starts here: the search time includes the IK of the grasps
         # at the query's own start and goal poses (about 1 s for the shelves cell), which no
@@ -320,7 +317,15 @@ class Planner:
             return PlanResult(Status.UNREACHABLE, "object_goal: no k-arm set has a collision-free grasp "
                                                   "(IK over the grasp family) at the goal pose")
         if start.distance(goal) <= tolerance and start.angle(goal) <= ex.query.angle_tolerance:
-            return PlanResult(Status.SUCCESS, "the object already rests at the goal", self._empty_plan(start, method))
+            return PlanResult(Status.SUCCESS, "the object already rests at the goal",
+                              self._empty_plan(start, method, configs))
+        if away_from_home(configs, self.home):
+            homing = ex.homing(configs)
+            if homing is None:
+                return PlanResult(Status.UNREACHABLE, "start_state: no collision-free motion brings the arms "
+                                                      f"{', '.join(away_from_home(configs, self.home))} home, "
+                                                      "one at a time with the others standing still")
+            ex.prelude = [homing]
         if method == "gmam":
             search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets))
         else:
@@ -332,9 +337,10 @@ class Planner:
         return PlanResult(status, result.message, result.plan if status == Status.SUCCESS else None,
                           result.statistics)
 
-    def _empty_plan(self, pose: Pose, method: str) -> Plan:
+    def _empty_plan(self, pose: Pose, method: str, configs: dict[str, np.ndarray]) -> Plan:
+        """Nothing to do: one trajectory point, the arms where they are."""
         arms = list(self.cell.arms)
-        q = np.concatenate([self.home[a] for a in arms])[None, :]
+        q = np.concatenate([configs[a] for a in arms])[None, :]
         traj = Trajectory(workcell_joint_names(self.wc, arms), np.zeros(1), q,
                           np.array([pose.as_list()]), [""])
         return Plan([], traj, PlanStatistics(method=method))

@@ -185,10 +185,13 @@ def solved(ex, goal: Node, stats, t0: float, checks0: int, expansions: int,
     ``shortcut``, shortcut at the level of modes, :mod:`shortcut`) and timed."""
     stats.expansions = expansions
     start, steps = steps_to(goal)
-    stats.found_transitions = len(steps)
-    stats.found_path_duration = sum(tr.cost for _, tr in steps)
+    # the arms' way home from the request's start_state, if any, comes first (not shortcut)
+    prelude = [(start, tr) for tr in getattr(ex, "prelude", ())]
+    stats.found_transitions = len(prelude) + len(steps)
+    stats.found_path_duration = sum(tr.cost for _, tr in prelude + steps)
     if shortcut:
         steps, stats.shortcuts = shortcut_plan(ex, start, steps)
+    steps = prelude + steps
     stats.collision_checks = ex.wc.checks - checks0
     plan = build_plan(ex, steps, stats)
     stats.search_time = time.monotonic() - t0

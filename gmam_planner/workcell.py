@@ -61,10 +61,9 @@ with quiet_stdout((1, 2)):  # the module prints its build time on import
     import pybullet
     from pybullet_utils import bullet_client
 
-from .cell import Box, Cell
+from .cell import ARM_JOINTS, Box, Cell
 from .geometry import Pose, yaw_quat
 
-ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
 CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
 CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-contacts (default 0.02)

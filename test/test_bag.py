@@ -475,3 +475,12 @@ def test_velocities_and_accelerations_of_a_timed_trajectory_read_back(tmp_path):
     # the paper's timing has none, and reads back as none
     _, bare = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "bare", REQUEST, make_plan(), URDF))
     assert bare.trajectory.velocities is None and bare.trajectory.accelerations is None
+
+
+def test_the_requests_start_state_is_recorded(tmp_path):
+    request = dict(REQUEST, start_joint_names=JOINTS[:7], start_joint_positions=[0.1 * i for i in range(7)])
+    request_back, _ = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "from_state", request, make_plan(), URDF))
+    assert request_back["start_joint_names"] == list(JOINTS[:7])
+    assert request_back["start_joint_positions"] == pytest.approx([0.1 * i for i in range(7)])
+    plain, _ = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "plain", REQUEST, make_plan(), URDF))
+    assert plain["start_joint_names"] == [] and plain["start_joint_positions"] == []

@@ -36,7 +36,9 @@ def session(tmp_path_factory, ros_env):
     start, goal = random_queries(cell, wc, 1, seed=3)[0]
     tmp = tmp_path_factory.mktemp("nodes")
     query = tmp / "query.json"
-    query.write_text(json.dumps({"start": start.as_list(), "goal": goal.as_list()}))
+    away = artifacts.home["left"] + np.array([-0.4, 0.2, 0.3, 0.5, 0.2, 0.1, 0.0])
+    query.write_text(json.dumps({"start": start.as_list(), "goal": goal.as_list(),
+                                 "start_state": dict(zip(wc.joint_names("left"), away.tolist()))}))
     # the shipped cell, bags redirected into the test's folder, the trajectory timed for a real
     # arm (acceleration limits per joint, as rcl passes a double array)
     bag_cell = tmp / "cell.yaml"
@@ -71,7 +73,7 @@ def test_late_subscriber_in_another_process_receives_artifacts(session):
 
 @pytest.mark.parametrize("name,fragment", [
     ("nan", "object_start"), ("non_unit_quaternion", "object_goal"), ("not_on_surface", "object_start"),
-    ("unknown_method", "method"), ("negative_timeout", "timeout"),
+    ("unknown_method", "method"), ("negative_timeout", "timeout"), ("bad_start_state", "start_state"),
 ])
 def test_bad_requests_get_clear_errors(session, name, fragment):
     r = session[5][name]
@@ -136,3 +138,15 @@ def test_service_bag_reads_back_with_mcap_too(session):
     (traj,) = trajs
     np.testing.assert_allclose(np.array([p.positions for p in traj.points]), z["positions"])
     assert list(traj.joint_names) == list(z["joint_names"])
+
+
+def test_service_plans_from_the_arms_start_state(session):
+    """The request's start_state travels to the planner: the plan starts there and brings the
+    arm home first."""
+    cell, wc, artifacts, start, goal, results, *_ = session
+    r = results["solve_from_state"]
+    assert r["success"], r
+    assert r["first"] == ["move", "start", "start"]
+    q = dict(zip(r["joint_names"], r["first_point"]))
+    given = json.loads((session[6] / "query.json").read_text())["start_state"]
+    assert all(abs(q[n] - v) < 1e-9 for n, v in given.items())

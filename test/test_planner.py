@@ -197,6 +197,85 @@ def test_acceleration_limited_timing_times_the_same_plan_for_a_real_arm(setup, g
         assert a.end_time == b.start_time and a.end_time in tr.times
 
 
+def _away(planner, wc, offset):
+    """Joint names and positions with the left arm at home + ``offset`` and the right at home - offset."""
+    q = {"left": planner.home["left"] + np.asarray(offset), "right": planner.home["right"] - np.asarray(offset)}
+    return wc.joint_names("left") + wc.joint_names("right"), list(q["left"]) + list(q["right"]), q
+
+
+def test_arms_away_from_home_are_brought_home_first(setup, gmam_result):
+    """A request's start_state: the plan starts there, a first "move" stage takes the arms
+    home one at a time, and then comes the plan from home, unchanged."""
+    cell, wc, artifacts, planner, queries = setup
+    at_home, _ = gmam_result
+    start, goal = queries[0]
+    names, positions, q = _away(planner, wc, [-0.4, 0.2, 0.3, 0.5, 0.2, 0.1, 0.0])
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, names, positions))
+    assert result.status == Status.SUCCESS, result.message
+    plan, home_plan = result.plan, at_home.plan
+    first = plan.transitions[0]
+    assert (first.kind, first.from_state, first.to_state) == ("move", "start", "start")
+    assert set(first.arms) == {"left", "right"} and "start_state" in first.comment
+    assert [(t.kind, t.from_state, t.to_state) for t in plan.transitions[1:]] == \
+        [(t.kind, t.from_state, t.to_state) for t in home_plan.transitions]
+    assert not check_plan(cell, wc, q, plan, start, goal, cell.planner.goal_tolerance)
+    n = len(home_plan.trajectory.times)
+    np.testing.assert_allclose(plan.trajectory.positions[-n:], home_plan.trajectory.positions, rtol=0, atol=1e-12)
+    assert plan.statistics.transitions == len(home_plan.transitions) + 1
+    assert plan.statistics.path_duration == pytest.approx(home_plan.statistics.path_duration + first.cost)
+    # the same request again: the same plan
+    again = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, names, positions))
+    np.testing.assert_array_equal(again.plan.trajectory.positions, plan.trajectory.positions)
+
+
+def test_a_start_state_at_home_changes_nothing(setup, gmam_result):
+    cell, wc, artifacts, planner, queries = setup
+    at_home, _ = gmam_result
+    start, goal = queries[0]
+    names, positions, _ = _away(planner, wc, np.zeros(7))
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, names, positions))
+    np.testing.assert_array_equal(result.plan.trajectory.positions, at_home.plan.trajectory.positions)
+    assert len(result.plan.transitions) == len(at_home.plan.transitions)
+
+
+def test_arms_that_cannot_get_home_make_the_query_unreachable(setup, monkeypatch):
+    from gmam_planner.expansion import Expander
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+    names, positions, _ = _away(planner, wc, [0.3, 0, 0, 0.2, 0, 0, 0])
+    monkeypatch.setattr(Expander, "_single_motion", lambda self, *a: (None, "roadmap"))
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, names, positions))
+    assert result.status == Status.UNREACHABLE
+    assert result.message.startswith("start_state: ") and "left, right" in result.message
+
+
+def test_bad_start_states_name_the_field(setup):
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+    left = wc.joint_names("left")
+    lo, hi = wc.limits("left")
+    rng = np.random.default_rng(0)
+    while True:  # a left-arm configuration in collision
+        q = rng.uniform(lo, hi)
+        if not wc.state_valid({"left": q, "right": planner.home["right"]}, start, None):
+            break
+    cases = [
+        ((left[:1], [0.1, 0.2]), "1 names but 2 positions"),
+        ((["baxter/left_s9"], [0.1]), "unknown joint 'baxter/left_s9'"),
+        ((left[:1] * 2, [0.1, 0.1]), "given twice"),
+        ((left[:3], [0.1] * 3), "given 3 of its 7 joints"),
+        ((left, [float("nan")] * 7), "not finite"),
+        ((left, list(hi + 0.5)), "outside its limits"),
+        ((left, list(q)), "in collision"),
+    ]
+    for (names, positions), fragment in cases:
+        result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, names, positions))
+        assert result.status == Status.INVALID_REQUEST, (fragment, result.message)
+        assert result.message.startswith("start_state: ") and fragment in result.message, result.message
+    ok = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5))
+    assert ok.status == Status.SUCCESS  # the planner still plans
+
+
 def test_the_readme_plan_example_is_solved(setup):
     """The `gmam plan` line of the README (the shelves cell) plans, so the example cannot rot."""
     import re

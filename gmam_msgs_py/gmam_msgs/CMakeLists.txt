@@ -5,6 +5,7 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(sensor_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
 
 file(GLOB _msgs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} msg/*.msg)
@@ -15,7 +16,7 @@ list(SORT _srvs)
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${_msgs}
   ${_srvs}
-  DEPENDENCIES builtin_interfaces geometry_msgs trajectory_msgs
+  DEPENDENCIES builtin_interfaces geometry_msgs sensor_msgs trajectory_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -24,6 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tolerance", type=float, default=0.0, help="goal tolerance in m (0 = node default)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--record", action="store_true", help="write the solution to an MCAP bag")
+    p.add_argument("--start-arm", action="append", default=[], metavar="ARM=Q1,...,Q7",
+                   help="an arm's joint positions now (s0 s1 e0 e1 w0 w1 w2, rad; needs --params); "
+                        "repeatable; arms not given are at home")
     p.add_argument("--wait", type=float, default=120.0, help="seconds to wait for the service")
     p.add_argument("--json", action="store_true", help="print the response summary as JSON")
 
@@ -64,10 +67,31 @@ def print_summary(out: dict) -> None:
         print(f"  bag: {out['bag_path']}")
 
 
+def start_state(cell, items: list[str]) -> dict[str, float]:
+    """Joint name -> position from ``--start-arm ARM=Q1,...,Q7`` items."""
+    from ..cell import ARM_JOINTS
+    out: dict[str, float] = {}
+    for item in items:
+        arm, sep, text = item.partition("=")
+        if not sep or arm not in cell.arm_bindings:
+            raise ParameterError("--start-arm", item, f"expected ARM=Q1,...,Q7 with ARM one of {', '.join(cell.arms)}")
+        values = _values(text, "--start-arm")
+        if len(values) != len(ARM_JOINTS):
+            raise ParameterError("--start-arm", item, f"expected {len(ARM_JOINTS)} joint positions "
+                                                      f"({' '.join(ARM_JOINTS)}), got {len(values)}")
+        b = cell.arm_bindings[arm]
+        out.update({f"{b.robot}/{b.side}_{j}": v for j, v in zip(ARM_JOINTS, values)})
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
+    cell = None
     if args.params:
         from ..cell import load_cell
-        load_cell(args.params, require_geometry=True)
+        cell = load_cell(args.params, require_geometry=True)
+    if args.start_arm and cell is None:
+        raise ParameterError("--start-arm", args.start_arm, "needs --params (the cell names the arms' joints)")
+    state = start_state(cell, args.start_arm) if args.start_arm else None
     from ..ros_client import PlanClient, make_request, pose_from_values
     try:
         start = pose_from_values(_values(args.start, "--start"))
@@ -79,7 +103,8 @@ def run(args: argparse.Namespace) -> int:
         if not client.wait(args.wait):
             print(f"gmam plan: service {client.client.srv_name} not available after {args.wait:.0f} s")
             return 1
-        request = make_request(start, goal, args.method, args.timeout, args.seed, args.record, args.tolerance)
+        request = make_request(start, goal, args.method, args.timeout, args.seed, args.record, args.tolerance,
+                               start_state=state)
         res = client.call_ready(request, args.wait + max(args.timeout, 60.0))
         if res is None:
             print("gmam plan: no response")

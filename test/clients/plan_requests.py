@@ -48,6 +48,7 @@ def main() -> int:
         "unknown_method": make_request(start, goal, method="teleport"),
         "negative_timeout": make_request(start, goal, timeout=-1.0),
         "tiny_timeout": make_request(start, goal, timeout=0.05),
+        "bad_start_state": make_request(start, goal, start_state={"baxter/left_s9": 0.1}),
     }
     results = {}
     for name, req in requests.items():
@@ -72,6 +73,14 @@ def main() -> int:
                  object_poses=plan.trajectory.object_poses, joint_names=np.array(plan.trajectory.joint_names),
                  holding=np.array(plan.trajectory.holding), velocities=plan.trajectory.velocities,
                  accelerations=plan.trajectory.accelerations)
+    # from arms away from home (the test gives their joint positions)
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3, start_state=query["start_state"]), 200.0)
+    results["solve_from_state"] = {
+        "success": res.success, "message": res.message,
+        "first": [res.transitions[0].kind, res.transitions[0].from_state, res.transitions[0].to_state]
+        if res.transitions else [],
+        "first_point": list(res.trajectory.points[0].positions) if res.trajectory.points else [],
+        "joint_names": list(res.trajectory.joint_names)}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}

@@ -5,3 +5,4 @@ float64 goal_tolerance
 string method
 float64 timeout
 uint32 seed
+sensor_msgs/JointState start_state

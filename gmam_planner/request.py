@@ -1,0 +1,89 @@
+"""A planning request, its errors, and the arms' start configurations it may give.
+
+The service's ``start_state`` is a ``sensor_msgs/JointState``: joint names as in the
+trajectory (``<robot>/<side>_<joint>``) and positions.  Every plan of the search starts with
+every arm at home (the invariant of :mod:`expansion`); an arm given away from home is first
+moved there, so its configuration must be a valid one to move from.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .geometry import Pose
+
+AT_HOME = 1e-6  # rad: an arm this close to home in every joint is at home
+
+
+@dataclass
+class PlanningRequest:
+    object_start: Pose
+    object_goal: Pose
+    goal_tolerance: float = 0.0  # m; 0 = cell default
+    method: str = "gmam"
+    timeout: float = 0.0  # s; 0 = cell default
+    seed: int = 0
+    # the arms' joint positions now (sensor_msgs/JointState name and position); empty = home
+    start_joint_names: Sequence[str] = ()
+    start_joint_positions: Sequence[float] = ()
+
+
+class RequestError(ValueError):
+    def __init__(self, field: str, reason: str):
+        self.field, self.reason = field, reason
+        super().__init__(f"{field}: {reason}")
+
+
+def start_configurations(workcell, arms: Sequence[str], home: dict[str, np.ndarray],
+                         names: Sequence[str], positions: Sequence[float]) -> dict[str, np.ndarray]:
+    """Every arm's configuration at the start: the given joints, home for arms not named.
+
+    Raises :class:`RequestError` (field ``start_state``) for names and positions of different
+    lengths, an unknown or repeated joint, a non-finite position, an arm given in part, or a
+    position outside the joint's limits.
+    """
+    names, positions = list(names), list(positions)
+    if len(names) != len(positions):
+        raise RequestError("start_state", f"{len(names)} names but {len(positions)} positions")
+    column = {n: (a, j) for a in arms for j, n in enumerate(workcell.joint_names(a))}
+    given: dict[str, dict[int, float]] = {}
+    for name, value in zip(names, positions):
+        if name not in column:
+            example = workcell.joint_names(arms[0])[0]
+            raise RequestError("start_state", f"unknown joint {name!r} (joints are named like {example!r})")
+        arm, j = column[name]
+        if j in given.setdefault(arm, {}):
+            raise RequestError("start_state", f"joint {name!r} is given twice")
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise RequestError("start_state", f"{name} = {value!r} is not a number")
+        if not math.isfinite(v):
+            raise RequestError("start_state", f"{name} = {v} is not finite")
+        given[arm][j] = v
+    configs = {a: np.asarray(home[a], dtype=float).copy() for a in arms}
+    for arm, joints in given.items():
+        all_names = workcell.joint_names(arm)
+        if len(joints) != len(all_names):
+            missing = [n for j, n in enumerate(all_names) if j not in joints]
+            raise RequestError("start_state", f"arm {arm!r} is given {len(joints)} of its {len(all_names)} "
+                                              f"joints (missing {', '.join(missing)}): give all or none "
+                                              f"(none = at home)")
+        q = np.array([joints[j] for j in range(len(all_names))])
+        lo, hi = workcell.limits(arm)
+        for j in np.flatnonzero((q < lo - AT_HOME) | (q > hi + AT_HOME)):
+            raise RequestError("start_state", f"{all_names[j]} = {q[j]:.4f} is outside its limits "
+                                              f"[{lo[j]:.4f}, {hi[j]:.4f}]")
+        configs[arm] = np.clip(q, lo, hi)
+    return configs
+
+
+def away_from_home(configs: dict[str, np.ndarray], home: dict[str, np.ndarray]) -> list[str]:
+    """The arms not at home, in the order of ``configs``."""
+    return [a for a, q in configs.items() if float(np.max(np.abs(q - home[a]))) > AT_HOME]
+
+
+__all__ = ["AT_HOME", "PlanningRequest", "RequestError", "away_from_home", "start_configurations"]
