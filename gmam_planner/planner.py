@@ -16,8 +16,10 @@ Validation, in order, each message naming the field:
   the object resting on a support surface of the cell (upright, its bottom face at the
   surface's top within :data:`REST_HEIGHT_TOLERANCE`, its footprint inside the top face) and
   free of the static scene there;
+* ``start_state``: the arms' joint positions now (:func:`request.start_configurations`), free
+  of each other, the cell and the object at its start pose;
 * reachability (UNREACHABLE): some k-arm set has a collision-free IK grasp at the start pose,
-  and some k-arm set at the goal pose.
+  and some k-arm set at the goal pose; arms away from home can get there (:meth:`Expander.homing`).
 """
 from __future__ import annotations
 
