@@ -522,15 +522,20 @@ def read_custom_data(path: Path) -> dict[str, str]:
 
 
 def read_messages(path: Path, topics=None):
-    """Yield (topic, timestamp ns, msgtype, rosbags message) in time order."""
-    from rosbags.rosbag2 import Reader
+    """Yield (topic, timestamp ns, msgtype, rosbags message) in time order.
+
+    Messages are read with the definitions the bag itself carries, so a bag recorded before a
+    gmam_msgs type gained a field (PlanRequest.start_state, PlanStatistics' found_* fields)
+    still reads: the field is then absent from its messages.  Our own definitions are used
+    only for a bag without any.
+    """
+    from rosbags.highlevel import AnyReader
 
     from gmam_msgs_py.typestore import typestore
-    ts = typestore()
-    with Reader(Path(path)) as reader:
+    with AnyReader([Path(path)], default_typestore=typestore()) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         for conn, ns, raw in reader.messages(connections=conns):
-            yield conn.topic, ns, conn.msgtype, ts.deserialize_cdr(raw, conn.msgtype)
+            yield conn.topic, ns, conn.msgtype, reader.deserialize(raw, conn.msgtype)
 
 
 def read_plan_bag(path: Path) -> tuple[dict, Plan]:
@@ -550,8 +555,11 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
             request = {"object_start": _pose_of(msg.object_start), "object_goal": _pose_of(msg.object_goal),
                        "goal_tolerance": float(msg.goal_tolerance), "method": msg.method,
                        "timeout": float(msg.timeout), "seed": int(msg.seed),
-                       "start_joint_names": list(msg.start_state.name),
-                       "start_joint_positions": [float(v) for v in msg.start_state.position]}
+                       "start_joint_names": [], "start_joint_positions": []}
+            state = getattr(msg, "start_state", None)  # absent from bags recorded before it existed
+            if state is not None:
+                request["start_joint_names"] = list(state.name)
+                request["start_joint_positions"] = [float(v) for v in state.position]
         elif topic == TOPIC_STATISTICS:
             statistics = statistics_from(msg)
         elif topic == TOPIC_TRAJECTORY:

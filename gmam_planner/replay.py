@@ -92,7 +92,7 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
         from gmam_msgs_py.typestore import typestore
         ts = typestore()
         with Reader(path) as reader:
-            publishers, classes, skipped = {}, {}, []
+            publishers, classes, skipped, outdated = {}, {}, [], []
             tf_conn = []
             for conn in reader.connections:
                 if wanted is not None and conn.topic not in wanted and not (
@@ -107,11 +107,19 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
                 if cls is None:
                     skipped.append(conn.topic)
                     continue
+                if conn.digest and conn.msgtype in ts.fielddefs and conn.digest != ts.hash_rihs01(conn.msgtype):
+                    # recorded with an older definition of the type (a bag from before a field
+                    # was added): its bytes would not parse as today's message
+                    outdated.append(conn.topic)
+                    continue
                 classes[conn.id] = cls
                 if conn.topic not in publishers:
                     publishers[conn.topic] = node.create_publisher(cls, conn.topic, _qos_of(conn))
             if skipped:
                 node.get_logger().warning(f"no Python message package for {', '.join(sorted(skipped))}: not replayed")
+            if outdated:
+                node.get_logger().warning(f"recorded with an older message definition: {', '.join(sorted(outdated))} "
+                                          "not replayed (gmam replay --render and read_plan_bag still read them)")
 
             deadline = time.monotonic() + wait_for_subscribers
             for topic in wait_topics if wait_for_subscribers > 0 else ():

@@ -484,3 +484,25 @@ def test_the_requests_start_state_is_recorded(tmp_path):
     assert request_back["start_joint_positions"] == pytest.approx([0.1 * i for i in range(7)])
     plain, _ = bag.read_plan_bag(bag.write_plan_bag(tmp_path, "plain", REQUEST, make_plan(), URDF))
     assert plain["start_joint_names"] == [] and plain["start_joint_positions"] == []
+
+
+OLD_BAG = Path(__file__).parent / "data" / "bag_2d246e0"  # recorded by the code of 2d246e0
+
+
+def test_a_bag_recorded_before_start_state_existed_still_reads():
+    """Bags are read with the definitions they carry: one recorded before PlanRequest gained
+    start_state (code of 2d246e0) reads, with an empty start_state."""
+    request, plan = bag.read_plan_bag(OLD_BAG)
+    assert request["method"] == "gmam" and request["seed"] == 7
+    assert request["start_joint_names"] == [] and request["start_joint_positions"] == []
+    assert plan.trajectory.positions.shape == (4, len(JOINTS))
+    assert [t.kind for t in plan.transitions] == ["move", "transfer"]
+    assert plan.statistics.found_transitions == 3
+
+
+def test_replaying_an_old_bag_skips_only_the_outdated_type():
+    pytest.importorskip("rclpy")
+    from gmam_planner.replay import replay_bag
+    counts = replay_bag(OLD_BAG, rate=float("inf"), wait_for_subscribers=0.0, linger=0.0)
+    assert "/gmam/request" not in counts  # its recorded definition lacks start_state
+    assert counts["/gmam/trajectory"] == 1 and counts["/joint_states"] > 0 and counts["/gmam/statistics"] == 1
