@@ -98,17 +98,13 @@ class _Profile:
             return self.d[k] * r[k], 1.0 / r[k]
         return np.zeros(self.d.shape[1]), 0.0
 
-    def forward(self) -> np.ndarray:
+    def sweep(self, backward: bool = False) -> np.ndarray:
+        """Fastest rates speeding up from rest at the start (forward) or, in reverse time,
+        at the end (backward): each interval next to the one swept before it."""
         r = self.cap.copy()
-        for k in range(self.m):
-            c, h = self._neighbour(r, k - 1)
-            r[k] = fastest_rate(self.d[k], c, h, self.alpha, self.cap[k])
-        return r
-
-    def backward(self) -> np.ndarray:
-        r = self.cap.copy()
-        for k in range(self.m - 1, -1, -1):
-            c, h = self._neighbour(r, k + 1)
+        step = 1 if backward else -1
+        for k in (range(self.m - 1, -1, -1) if backward else range(self.m)):
+            c, h = self._neighbour(r, k + step)
             r[k] = fastest_rate(self.d[k], c, h, self.alpha, self.cap[k])
         return r
 
@@ -129,7 +125,7 @@ def rest_to_rest(positions: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> T
         return TimedSegment(np.zeros(n), velocities, accelerations)
     d = d_all[moving]
     prof = _Profile(d, np.minimum(1.0 / np.max(np.abs(d) / vmax, axis=1), corner_caps(d, amax)), amax)
-    dt = 1.0 / np.minimum(prof.forward(), prof.backward())
+    dt = 1.0 / np.minimum(prof.sweep(), prof.sweep(backward=True))
     # the guarantee: stretching every interval by c divides every A by c^2 (and every V by c)
     over = np.max(np.abs(_point_accelerations(d, dt)) / amax, axis=1)
     if over.max() > SLACK:

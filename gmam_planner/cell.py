@@ -111,6 +111,11 @@ class Cell:
             seen[name] = None
         return tuple(seen)
 
+    def joint_names(self, arm: str) -> list[str]:
+        """``<robot>/<side>_<joint>`` of the arm's joints s0..w2, as in trajectories."""
+        b = self.arm_bindings[arm]
+        return [f"{b.robot}/{b.side}_{j}" for j in ARM_JOINTS]
+
     def obstacle(self, name: str) -> Box:
         for box in self.obstacles:
             if box.name == name:

@@ -62,6 +62,7 @@ from .automaton import HANDOFF, STABLE, Automaton, Edge
 from .cell import ArmSet, Cell
 from .geometry import Pose
 from .primitives import ARM_REACH, make_context
+from .request import away_from_home
 from .workcell import van_der_corput_order
 from .routes import shortcut as shortcut_route
 from .roadmap import RoadmapGraph
@@ -1065,8 +1066,9 @@ class Expander:
         object resting at the query's start: one arm at a time, the others standing still,
         each arm that can go first going first; its routes are checked at FINE_RESOLUTION
         (the plan's first stage is not re-verified).  None when some arm cannot get home."""
-        current = {a: np.asarray(start[a], dtype=float).copy() for a in self.arms}
-        waiting = [a for a in self.arms if _qkey(current[a]) != _qkey(self.home[a])]
+        waiting = away_from_home({a: np.asarray(start[a], dtype=float) for a in self.arms}, self.home)
+        # an arm within AT_HOME of home counts as there, as when no arm is away
+        current = {a: np.asarray(start[a] if a in waiting else self.home[a], dtype=float).copy() for a in self.arms}
         segments: list[MotionSegment] = []
         moved: list[str] = []
         self._fine_mode, self._fallback_on = True, self.fallback is not None

@@ -321,11 +321,12 @@ class Planner:
         if start.distance(goal) <= tolerance and start.angle(goal) <= ex.query.angle_tolerance:
             return PlanResult(Status.SUCCESS, "the object already rests at the goal",
                               self._empty_plan(start, method, configs))
-        if away_from_home(configs, self.home):
+        away = away_from_home(configs, self.home)
+        if away:
             homing = ex.homing(configs)
             if homing is None:
                 return PlanResult(Status.UNREACHABLE, "start_state: no collision-free motion brings the arms "
-                                                      f"{', '.join(away_from_home(configs, self.home))} home, "
+                                                      f"{', '.join(away)} home, "
                                                       "one at a time with the others standing still")
             ex.prelude = [homing]
         if method == "gmam":

@@ -43,7 +43,7 @@ import numpy as np
 from .expansion import GOAL, START, START_POSE, GOAL_POSE, Deadline, Expander, Node, SearchTimeout
 from .plan import ModeTransition, Plan, PlanStatistics
 from .shortcut import shortcut_plan
-from .timing import cell_timing, time_segments
+from .timing import cell_timing, paper_duration, time_segments
 
 SUCCESS, TIMEOUT, EXHAUSTED = "success", "timeout", "exhausted"
 
@@ -161,12 +161,14 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
         transitions.append(ModeTransition(tr.kind, list(tr.arms), tr.from_state, tr.to_state, t, t + tr.cost,
                                           tr.cost, tr.comment))
         t += tr.cost
-    trajectory = time_segments(expander.wc, segments)
-    # the paper's path quality, which the search's costs add up to
-    statistics.path_duration = trajectory.duration
     statistics.transitions = len(transitions)
     timing = cell_timing(expander.wc)
-    if not timing.is_paper_model:
+    if timing.is_paper_model:
+        trajectory = time_segments(expander.wc, segments)
+        # the paper's path quality, which the search's costs add up to
+        statistics.path_duration = trajectory.duration
+    else:
+        statistics.path_duration = paper_duration(segments, expander.vmax_all)
         # the stages take the trajectory's own times; their costs stay the search's
         ends: list[float] = []
         trajectory = time_segments(expander.wc, segments, timing=timing, segment_ends=ends)
@@ -186,7 +188,7 @@ def solved(ex, goal: Node, stats, t0: float, checks0: int, expansions: int,
     stats.expansions = expansions
     start, steps = steps_to(goal)
     # the arms' way home from the request's start_state, if any, comes first (not shortcut)
-    prelude = [(start, tr) for tr in getattr(ex, "prelude", ())]
+    prelude = [(start, tr) for tr in ex.prelude]
     stats.found_transitions = len(prelude) + len(steps)
     stats.found_path_duration = sum(tr.cost for _, tr in prelude + steps)
     if shortcut:

@@ -75,6 +75,16 @@ def path_duration(positions: np.ndarray, vmax: np.ndarray) -> float:
     return float(piece_durations(positions, vmax).sum())
 
 
+def paper_duration(segments: Sequence["MotionSegment"], vmax: np.ndarray, max_step: float = MAX_STEP) -> float:
+    """The duration :func:`time_parameterize` gives ``segments`` in the paper's timing (the
+    same pieces, summed in the same order), without building the trajectory."""
+    t = 0.0
+    for seg in segments:
+        for d in piece_durations(densify(seg.positions, max_step), vmax):
+            t += float(d)
+    return t
+
+
 def arm_path_duration(waypoints: Sequence[np.ndarray], vmax_arm: np.ndarray) -> float:
     """Duration of one arm's waypoint list (the others standing still)."""
     if len(waypoints) < 2:
@@ -216,6 +226,6 @@ def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float =
                              segment_ends=segment_ends)
 
 
-__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "arm_path_duration", "densify", "holder_label",
+__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "paper_duration", "arm_path_duration", "densify", "holder_label",
            "path_duration", "piece_durations", "time_parameterize", "time_segments",
            "workcell_joint_names", "workcell_vmax"]

@@ -406,8 +406,7 @@ class Workcell:
         return len(self._arm[arm].joints)
 
     def joint_names(self, arm: str) -> list[str]:
-        a = self._arm[arm]
-        return [f"{a.robot}/{a.side}_{j}" for j in ARM_JOINTS]
+        return self.cell.joint_names(arm)
 
     def limits(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         a = self._arm[arm]

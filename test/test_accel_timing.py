@@ -104,7 +104,6 @@ def test_time_parameterize_with_limits_gives_velocities_segment_ends_and_same_po
 def test_the_bound_does_not_rest_on_the_passes(monkeypatch):
     """Were the passes to allow too much, the last uniform stretch still keeps the bound."""
     from gmam_planner import accel_timing
-    monkeypatch.setattr(accel_timing._Profile, "forward", lambda self: self.cap.copy())
-    monkeypatch.setattr(accel_timing._Profile, "backward", lambda self: self.cap.copy())
+    monkeypatch.setattr(accel_timing._Profile, "sweep", lambda self, backward=False: self.cap.copy())
     q = densify(np.cumsum(np.random.default_rng(8).uniform(-0.6, 0.6, (6, 7)), axis=0))
     assert within_limits(q, rest_to_rest(q, VMAX, AMAX))

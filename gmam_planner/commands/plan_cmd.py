@@ -79,8 +79,7 @@ def start_state(cell, items: list[str]) -> dict[str, float]:
         if len(values) != len(ARM_JOINTS):
             raise ParameterError("--start-arm", item, f"expected {len(ARM_JOINTS)} joint positions "
                                                       f"({' '.join(ARM_JOINTS)}), got {len(values)}")
-        b = cell.arm_bindings[arm]
-        out.update({f"{b.robot}/{b.side}_{j}": v for j, v in zip(ARM_JOINTS, values)})
+        out.update(zip(cell.joint_names(arm), values))
     return out
 
 
