@@ -63,7 +63,7 @@ from .cell import ArmSet, Cell
 from .geometry import Pose
 from .primitives import ARM_REACH, make_context
 from .request import away_from_home
-from .workcell import van_der_corput_order
+from .workcell import IK_LINE_DAMPING, van_der_corput_order
 from .routes import shortcut as shortcut_route
 from .roadmap import RoadmapGraph
 from .timing import MotionSegment, path_duration, workcell_vmax
@@ -1173,7 +1173,8 @@ class Expander:
         out = [np.asarray(q0, float)]
         for i, off in enumerate(offsets):
             target = Pose(start.position + off, start.orientation)
-            q = self.wc.ik(arm, target, self.rng, seed_q=out[-1], restarts=0, tol_pos=0.001, tol_ang=0.01)
+            q = self.wc.ik(arm, target, self.rng, seed_q=out[-1], restarts=0, tol_pos=0.001, tol_ang=0.01,
+                           damping=IK_LINE_DAMPING)
             if q is None or float(np.max(np.abs(q - out[-1]))) > MAX_CARTESIAN_JUMP:
                 # a lift whose horizontal pull-out fails falls back to the vertical lift (plus
                 # the part of the pull-out that worked); the roadmap takes it from there

@@ -27,6 +27,7 @@ import numpy as np
 from .artifacts import ArmGrasp, Grasp, Handoff, StablePose
 from .cell import ArmSet, Cell, SigEdge, format_arm_set
 from .geometry import Pose, matrix_to_quat, quat_to_matrix, yaw_quat
+from .workcell import IK_LINE_DAMPING
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +47,7 @@ APPROACH_DISTANCE = 0.08  # m, a handoff grasp must be approachable / left strai
 APPROACH_STEP = 0.01  # m, IK spacing along that line
 MAX_APPROACH_JUMP = 0.3  # rad, largest joint change between two IK solutions along it
 # Bump when what preprocessing computes changes for the same cell (part of the cache key).
-PREPROCESSING_VERSION = 4  # 3: root proxies with per-member SRDF pairs; 4: quaternion Pose algebra
+PREPROCESSING_VERSION = 5  # 3: root proxies with per-member SRDF pairs; 4: quaternion Pose algebra; 5: IK joint damping 0.01
 
 Progress = Callable[[int, int], None]
 
@@ -369,7 +370,8 @@ def approach_line_valid(ctx: _Context, arm: str, q: np.ndarray, others: dict[str
     prev = np.asarray(q, float)
     for i in range(1, n + 1):
         target = Pose(start.position + back * APPROACH_DISTANCE * i / n, start.orientation)
-        qi = wc.ik(arm, target, rng, seed_q=prev, restarts=0, tol_pos=0.001, tol_ang=0.01)
+        qi = wc.ik(arm, target, rng, seed_q=prev, restarts=0, tol_pos=0.001, tol_ang=0.01,
+                    damping=IK_LINE_DAMPING)
         if qi is None or float(np.max(np.abs(qi - prev))) > MAX_APPROACH_JUMP:
             return False
         if not wc.state_valid({**others, arm: qi}, pose, held or None):

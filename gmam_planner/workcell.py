@@ -67,8 +67,14 @@ from .geometry import Pose, yaw_quat
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
 CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
 CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-contacts (default 0.02)
-HIDDEN_POSITION = (0.0, 0.0, -50.0)
-MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used  # where the object goes when it is absent
+HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
+MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used
+# Joint damping for IK along short Cartesian lines (each solve seeded by the previous point).
+# With pybullet's default damping each iteration moves only a few per cent of the way: a 1 cm
+# step was still 2.5 mm off after 200 iterations (4 ms); at 0.01 it converges in about 20.
+# Solves from far seeds keep the default: its heavy damping keeps them near the seed, and
+# plans built on undamped grasp solutions were longer (shelves, 12 queries).
+IK_LINE_DAMPING = 0.01
 BAXTER_URDF = "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
 BAXTER_SRDF = "example-robot-data/robots/baxter_description/srdf/baxter_manipulation.srdf"
 FINGER_OPEN = 0.020833
@@ -294,6 +300,7 @@ class Workcell:
         for arm in self.arms:
             self.set_config(arm, self._home[arm])
         self._wrist_bounds: dict[str, tuple] = {}  # see wrist_reaches
+        self._ik_layouts: dict[str, tuple[list[int], int]] = {}  # see _ik_layout
 
     # ---- construction helpers ----------------------------------------------------------
 
@@ -468,10 +475,11 @@ class Workcell:
 
     def ik(self, arm: str, target: Pose, rng: np.random.Generator, seed_q=None, restarts: int = 8,
            tol_pos: float = 0.005, tol_ang: float = 0.05, max_iterations: int = 200,
-           check_collision: bool = True) -> np.ndarray | None:
+           check_collision: bool = True, damping: float | None = None) -> np.ndarray | None:
         """A collision-free (``arm_valid``) configuration whose grasp frame is at ``target``.
 
         Tries ``seed_q`` (or the home configuration) first, then ``restarts`` random seeds.
+        ``damping``: every joint's damping in pybullet's solver (None: pybullet's default).
         Returns None when no attempt is within ``tol_pos`` (m) and ``tol_ang`` (rad).  The
         arm is left at its previous configuration.
         """
@@ -484,16 +492,14 @@ class Workcell:
             return None  # no configuration puts the wrist there: every seed would fail
         link_target = target * self._link_in_grasp[arm]
         pos, orn = link_target.position.tolist(), link_target.orientation.tolist()
-        # null-space arrays cover every movable joint of the body
-        movable = [j for j in range(pb.getNumJoints(a.body))
-                   if pb.getJointInfo(a.body, j)[2] != pybullet.JOINT_FIXED]
-        col = [movable.index(j) for j in a.joints]
+        col, n_movable = self._ik_layout(a)
+        extra = {} if damping is None else {"jointDamping": [damping] * n_movable}
         result = None
         for seed in seeds:
             self.set_config(arm, seed)
             sol = pb.calculateInverseKinematics(a.body, a.gripper_link, pos, orn,
                                                 maxNumIterations=max_iterations,
-                                                residualThreshold=1e-5)
+                                                residualThreshold=1e-5, **extra)
             q = np.clip(np.array([sol[c] for c in col]), a.lo, a.hi)
             got = self.fk(arm, q)
             if got.distance(target) > tol_pos or got.angle(target) > tol_ang:
@@ -504,6 +510,17 @@ class Workcell:
             break
         self.set_config(arm, saved)
         return result
+
+    def _ik_layout(self, a: _ArmInfo) -> tuple[list[int], int]:
+        """The arm's joints' columns in pybullet's IK solution, and the number of movable
+        joints of the body (its other arm and head included), which the solution covers."""
+        got = self._ik_layouts.get(a.name)
+        if got is None:
+            pb = self._pb
+            movable = [j for j in range(pb.getNumJoints(a.body))
+                       if pb.getJointInfo(a.body, j)[2] != pybullet.JOINT_FIXED]
+            got = self._ik_layouts[a.name] = ([movable.index(j) for j in a.joints], len(movable))
+        return got
 
     def wrist_reaches(self, arm: str, target: Pose) -> bool:
         """A necessary condition for IK at ``target`` (grasp frame): the last joint's origin,

@@ -481,8 +481,8 @@ def test_query_ik_replaces_a_branch_without_lift_and_retreat_lines(setup, monkey
                         Deadline(60.0), graphs=planner.graphs, shared=planner.shared)
 
     plain = expander()
-    arm, grasp = next((a, g) for a in cell.arms for g, q in plain.grasp_confs(a, GOAL_POSE)
-                      if Expander._has_lines(plain, a, q, g))
+    with_lines = [(a, g) for a in cell.arms for g, q in plain.grasp_confs(a, GOAL_POSE)
+                  if Expander._has_lines(plain, a, q, g)]
     real = Expander._has_lines
     rejected: list[np.ndarray] = []
 
@@ -493,9 +493,16 @@ def test_query_ik_replaces_a_branch_without_lift_and_retreat_lines(setup, monkey
         return real(self, a, q, g)
 
     monkeypatch.setattr(Expander, "_has_lines", first_branch_lacks_lines)
-    q = expander()._ik(arm, GOAL_POSE, grasp, plain._near_seed(arm, GOAL_POSE, grasp))
-    assert rejected and q is not None and not np.allclose(q, rejected[0])
-    assert real(plain, arm, q, grasp)
+    replaced = 0
+    for arm, grasp in with_lines:  # some grasps have no second branch within the retries
+        rejected.clear()
+        q = expander()._ik(arm, GOAL_POSE, grasp, plain._near_seed(arm, GOAL_POSE, grasp))
+        assert rejected and q is not None
+        if not np.allclose(q, rejected[0]):
+            assert real(plain, arm, q, grasp)
+            replaced += 1
+        # else no other branch had the lines: the first solution is kept, not dropped
+    assert replaced >= 1
 
 
 def test_a_goal_cut_off_by_a_failed_verification_is_found_again(setup, monkeypatch):
@@ -525,8 +532,8 @@ def test_a_goal_cut_off_by_a_failed_verification_is_found_again(setup, monkeypat
 
 # Shelves query 49 of `gmam queries --seed 0` (rounded): every IK grasp of the start pose lies
 # where no straight edge reaches the left arm's roadmap, so only the fallback planner connects it
-FALLBACK_QUERY = ([0.497890453442, 1.1473039844, 1.122, 0.0, 0.0, 0.819983729908, 0.572386829589],
-                  [0.386536026138, -0.93430333375, 0.772, 0.0, 0.0, 0.999944880519, 0.010499329679])
+FALLBACK_QUERY = ([0.623160678611286, 1.206292463248516, 1.122, 0.0, 0.0, 0.444776568452424, 0.8956415600873411],
+                  [0.5502714967901322, -1.04253257615247, 0.772, 0.0, 0.0, 0.8873903228559565, 0.46101888779268174])
 
 
 def test_the_fallback_planner_connects_query_poses_the_roadmap_cannot(setup, monkeypatch):
