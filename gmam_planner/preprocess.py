@@ -99,6 +99,12 @@ def _build_one(wc, cell: Cell, arm: str, seeds: list[np.ndarray], report: Callab
     from .roadmap import build_roadmap
     lo, hi = wc.limits(arm)
     seed = cell.preprocessing.seed * 1000 + list(cell.arms).index(arm) + 1
+    # arm_valid ignores the other arms and the object, but Bullet still pays for their
+    # overlaps: an arm left where its last roadmap ended made a worker's next roadmap (table,
+    # b_right) take 47 s instead of 12 s for the same checks.  Home and hidden, they cost none.
+    for other in cell.arms:
+        wc.set_config(other, wc.home(other))
+    wc.set_object_pose(None)
     return build_roadmap(arm, wc.joint_names(arm), lo, hi, lambda q: wc.arm_valid(arm, q), seeds,
                          cell.preprocessing.roadmap_milestones, seed, ROADMAP_RESOLUTION, progress=report)
 

@@ -78,3 +78,35 @@ def test_parallel_roadmaps_match_serial(run):
     for arm in cell.arms:
         np.testing.assert_array_equal(par[arm].vertices, artifacts.roadmaps[arm].vertices)
         np.testing.assert_array_equal(par[arm].edges, artifacts.roadmaps[arm].edges)
+
+
+def test_each_roadmap_is_built_with_the_other_arms_home_and_the_object_hidden(run, monkeypatch):
+    """Bullet pays for overlaps the static check ignores, so a worker that left one arm where its
+    roadmap ended made its next arm's roadmap several times slower; the roadmap itself must not
+    depend on that state (arm_valid ignores the other arms and the object)."""
+    from gmam_planner import preprocess as pre
+    from gmam_planner.geometry import Pose
+    from gmam_planner.workcell import Workcell
+
+    cell, cache, artifacts, report = run
+    wc = Workcell(cell)
+    try:
+        left, right = cell.arms
+        wc.set_config(right, wc.sample_config(right, np.random.default_rng(1)))
+        wc.set_object_pose(Pose.of((0.6, 0.0, 1.0)))
+        seen = []
+        real = wc.arm_valid
+
+        def spy(arm, q=None):
+            if not seen:
+                seen.append((wc.config(right), wc.object_pose))
+            return real(arm, q)
+
+        monkeypatch.setattr(wc, "arm_valid", spy)
+        rm = pre._build_one(wc, cell, left, roadmap_seeds(artifacts, left), None)
+        (q_right, object_pose), = seen
+        assert np.allclose(q_right, wc.home(right)) and object_pose is None
+        assert np.array_equal(rm.vertices, artifacts.roadmaps[left].vertices)
+        assert np.array_equal(rm.edges, artifacts.roadmaps[left].edges)
+    finally:
+        wc.close()
