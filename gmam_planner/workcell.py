@@ -70,8 +70,9 @@ CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-conta
 HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
 MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used
 # Joint damping for IK along short Cartesian lines (each solve seeded by the previous point).
-# With pybullet's default damping each iteration moves only a few per cent of the way: a 1 cm
-# step was still 2.5 mm off after 200 iterations (4 ms); at 0.01 it converges in about 20.
+# With pybullet's default damping each iteration moves only a few per cent of the way: one
+# random 1 cm step in three was still 2.5 mm off after 200 iterations (4 ms), beyond the
+# lines' 1 mm tolerance; at 0.01 four of four were within 0.1 mm after 20 iterations.
 # Solves from far seeds keep the default: its heavy damping keeps them near the seed, and
 # plans built on undamped grasp solutions were longer (shelves, 12 queries).
 IK_LINE_DAMPING = 0.01
