@@ -47,7 +47,7 @@ APPROACH_DISTANCE = 0.08  # m, a handoff grasp must be approachable / left strai
 APPROACH_STEP = 0.01  # m, IK spacing along that line
 MAX_APPROACH_JUMP = 0.3  # rad, largest joint change between two IK solutions along it
 # Bump when what preprocessing computes changes for the same cell (part of the cache key).
-PREPROCESSING_VERSION = 5  # 3: root proxies with per-member SRDF pairs; 4: quaternion Pose algebra; 5: IK joint damping 0.01
+PREPROCESSING_VERSION = 5  # 3: root proxies with per-member SRDF pairs; 4: quaternion Pose algebra; 5: IK damping 0.01 along lines
 
 Progress = Callable[[int, int], None]
 

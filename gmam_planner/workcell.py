@@ -168,6 +168,8 @@ class _ArmInfo:
     hi: np.ndarray
     vel: np.ndarray
     bit: int
+    ik_columns: list[int]  # s0..w2's places in pybullet's IK solution
+    ik_dofs: int  # that solution's length: every movable joint of the body (other arm, head)
     q: np.ndarray = field(default_factory=lambda: np.zeros(7))
 
 
@@ -263,10 +265,11 @@ class Workcell:
             info = [pb.getJointInfo(body, j) for j in joints]
             links = self._subtree(body, joints[0])
             hand = self._subtree(body, lidx[merged[f"{bnd.side}_hand_link"]])
+            movable = [j for j in range(pb.getNumJoints(body)) if pb.getJointInfo(body, j)[2] != pybullet.JOINT_FIXED]
             self._arm[arm] = _ArmInfo(
                 arm, bnd.robot, bnd.side, body, joints, links, hand, lidx[merged[f"{bnd.side}_gripper"]],
                 np.array([f[8] for f in info]), np.array([f[9] for f in info]),
-                np.array([f[11] for f in info]), 1 << (1 + i))
+                np.array([f[11] for f in info]), 1 << (1 + i), [movable.index(j) for j in joints], len(movable))
             for link in links:
                 self._owner[(body, link)] = i
         # obstacles
@@ -301,7 +304,6 @@ class Workcell:
         for arm in self.arms:
             self.set_config(arm, self._home[arm])
         self._wrist_bounds: dict[str, tuple] = {}  # see wrist_reaches
-        self._ik_layouts: dict[str, tuple[list[int], int]] = {}  # see _ik_layout
 
     # ---- construction helpers ----------------------------------------------------------
 
@@ -493,8 +495,8 @@ class Workcell:
             return None  # no configuration puts the wrist there: every seed would fail
         link_target = target * self._link_in_grasp[arm]
         pos, orn = link_target.position.tolist(), link_target.orientation.tolist()
-        col, n_movable = self._ik_layout(a)
-        extra = {} if damping is None else {"jointDamping": [damping] * n_movable}
+        col = a.ik_columns
+        extra = {} if damping is None else {"jointDamping": [damping] * a.ik_dofs}
         result = None
         for seed in seeds:
             self.set_config(arm, seed)
@@ -511,17 +513,6 @@ class Workcell:
             break
         self.set_config(arm, saved)
         return result
-
-    def _ik_layout(self, a: _ArmInfo) -> tuple[list[int], int]:
-        """The arm's joints' columns in pybullet's IK solution, and the number of movable
-        joints of the body (its other arm and head included), which the solution covers."""
-        got = self._ik_layouts.get(a.name)
-        if got is None:
-            pb = self._pb
-            movable = [j for j in range(pb.getNumJoints(a.body))
-                       if pb.getJointInfo(a.body, j)[2] != pybullet.JOINT_FIXED]
-            got = self._ik_layouts[a.name] = ([movable.index(j) for j in a.joints], len(movable))
-        return got
 
     def wrist_reaches(self, arm: str, target: Pose) -> bool:
         """A necessary condition for IK at ``target`` (grasp frame): the last joint's origin,
