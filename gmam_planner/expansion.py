@@ -191,6 +191,11 @@ def _pkey(p: Pose) -> bytes:
     return np.round(np.concatenate([p.position, p.orientation]).astype(float), 6).tobytes()
 
 
+def _exact(p: Pose | None) -> bytes:
+    """``p``'s exact bytes (no rounding: a memo key must not merge different checks)."""
+    return b"" if p is None else np.concatenate([p.position, p.orientation]).astype(float).tobytes()
+
+
 class Expander:
     """Children and Find_Path for one query on one workcell (ROS-free)."""
 
@@ -260,6 +265,11 @@ class Expander:
         # one arm's motion (Find_Path's unit) by its whole geometry: see find_path's run()
         self._motion_cache: dict[tuple, tuple] = shared.setdefault("motion", BoundedCache(MOTION_CACHE_ENTRIES))
         self.motion_cache_hits = 0
+        # edge_valid results by checker context, then (qa, qb): the same roadmap edge is
+        # checked again in the same context by later Find_Path calls and by verify(); per
+        # query, as its contexts hold the query's poses
+        self._edge_memo: dict[tuple, dict[bytes, bool]] = {}
+        self.edge_memo_hits = 0
         self.fine_replans = 0
         self._fine_mode = False
         self.goal_keys: set[PoseKey] = {GOAL_POSE}
@@ -893,9 +903,23 @@ class Expander:
         """
         wc, deadline, res = self.wc, self.deadline, (self.resolution if resolution is None else resolution)
         carry_inv = carry.inverse() if carry is not None else None
+        context = (arm, res, _exact(object_pose), _exact(carry),
+                   tuple((a, np.asarray(q, float).tobytes()) for a, q in sorted(fixed.items())),
+                   tuple((a, _exact(g)) for a, g in sorted(still_holding.items())),
+                   tuple((k, _exact(g)) for k, g in contact_at))
+        memo = self._edge_memo.setdefault(context, {})
 
         def edge_valid(qa: np.ndarray, qb: np.ndarray) -> bool:
             qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+            key = qa.tobytes() + qb.tobytes()
+            known = memo.get(key)
+            if known is not None:
+                self.edge_memo_hits += 1
+                return known
+            memo[key] = ok = check(qa, qb)
+            return ok
+
+        def check(qa: np.ndarray, qb: np.ndarray) -> bool:
             wc.set_configs(fixed)
             steps = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / res - 1e-9)))
             for i in van_der_corput_order(steps):

@@ -441,6 +441,10 @@ class Workcell:
     def set_config(self, arm: str, q) -> None:
         a = self._arm[arm]
         q = np.array(q, dtype=float)  # a copy: the caller may change its array later
+        if q.tobytes() == a.q.tobytes():
+            # already there (a.q is what pybullet holds: set_config is the only writer, and
+            # IK leaves the joints alone); a quarter of the table cell's resets were these
+            return
         # pybullet module functions with the client id: bullet_client's __getattr__ builds a
         # functools.partial on every call, a measurable share of a collision check
         pybullet.resetJointStatesMultiDof(a.body, a.joints, [[v] for v in q.tolist()], physicsClientId=self._cid)

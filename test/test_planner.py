@@ -771,3 +771,30 @@ def test_the_search_time_includes_the_ik_at_the_query_poses(setup, monkeypatch, 
     wall = time.monotonic() - t0
     assert result.status == Status.SUCCESS, result.message
     assert 1.0 <= result.plan.statistics.search_time <= wall
+
+
+def test_an_edge_checked_again_in_the_same_context_is_not_checked_again(setup, monkeypatch):
+    """Find_Path calls of one query and verify() check the same roadmap edges with the other
+    arms and the object where they were: the second answer comes from the query's memo, and
+    a context that differs in anything (here the object's pose) is checked for real."""
+    from gmam_planner.expansion import Deadline, Expander, Query
+
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+    ex = Expander(cell, wc, planner.automaton, artifacts, Query(start, goal), np.random.default_rng(3),
+                  Deadline(60.0), graphs=planner.graphs, shared=planner.shared)
+    arm, other = cell.arms
+    graph = planner.graphs[arm]
+    qa, qb = graph.vertices[0], graph.vertices[int(graph.adj[0][0][0])]
+    fixed = {other: ex.home[other]}
+    calls = []
+    real = type(wc).state_valid
+    monkeypatch.setattr(type(wc), "state_valid", lambda self, *a, **k: calls.append(1) or real(self, *a, **k))
+
+    first = ex._edge_checker(arm, fixed, start, {}, None, [])(qa, qb)
+    checked = len(calls)
+    assert checked >= 1
+    again = ex._edge_checker(arm, dict(fixed), start, {}, None, [])(qa.copy(), qb.copy())
+    assert again == first and len(calls) == checked and ex.edge_memo_hits == 1
+    ex._edge_checker(arm, fixed, goal, {}, None, [])(qa, qb)
+    assert len(calls) > checked

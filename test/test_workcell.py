@@ -379,3 +379,34 @@ def test_pybullet_prints_nothing_on_import_connect_and_load():
     assert r.returncode == 0, r.stderr
     assert "build time" not in r.stdout + r.stderr and "argv[0]" not in r.stdout + r.stderr
     assert r.stdout == ""
+
+
+def test_the_joints_pybullet_holds_are_the_configurations_last_set(table):
+    """set_config skips an arm already at the requested configuration, which is only right
+    while pybullet's joints are what the workcell last set: IK (with its restarts), FK and the
+    validity checks must all leave them so."""
+    wc = table
+    rng = np.random.default_rng(7)
+
+    def agree() -> None:
+        for arm in wc.arms:
+            a = wc._arm[arm]
+            held = [s[0] for s in pybullet.getJointStates(a.body, a.joints, physicsClientId=wc._cid)]
+            assert np.array_equal(np.array(held), wc.config(arm)), arm
+
+    for arm in wc.arms:
+        target = wc.fk(arm, wc.sample_config(arm, rng))
+        agree()
+        wc.set_config(arm, wc.home(arm))
+        wc.ik(arm, target, rng, restarts=3)
+        agree()
+        wc.ik(arm, Pose.of([5.0, 0.0, 1.0]), rng, restarts=2)  # out of reach
+        agree()
+        wc.arm_valid(arm, wc.sample_config(arm, rng))
+        wc.state_valid({a: wc.sample_config(a, rng) for a in wc.arms}, None, None)
+        agree()
+        q = wc.config(arm)
+        wc.set_config(arm, q)  # the skipped case
+        agree()
+    for arm in wc.arms:
+        wc.set_config(arm, wc.home(arm))
