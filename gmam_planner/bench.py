@@ -581,7 +581,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
     lines += ["", "## Provenance", "",
               f"- command: `{meta['command']}`",
               f"- cell file sha256 `{meta['params_sha256']}`, cell digest `{meta['cell_digest']}`",
-              f"- versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
+              "- versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
               f"- machine: {mc['cpu_model']}, {mc['cores']} cores, "
               + (f"{mc['memory_bytes'] / 2 ** 30:.1f} GiB" if mc.get("memory_bytes") else "memory unknown")
               + f", {mc['platform']}",

@@ -35,9 +35,10 @@ import numpy as np
 
 from .artifacts import ArmGrasp, Handoff
 from .automaton import STABLE, Edge
-from .expansion import GOAL_POSE, Candidate, Expander, Node, PoseKey
+from .expansion import Expander
 from .geometry import Pose
 from .primitives import sample_handoff_pose, sample_surface_pose
+from .search_types import GOAL_POSE, Candidate, Node, PoseKey
 
 SAMPLED = "sampled"  # pose key ("sampled", j): the j-th stable pose sampled by this query
 SURFACE_DRAWS = 200  # cheap draws (reach, static scene) per stable-pose sample

@@ -33,12 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .artifacts import Artifacts
 from . import warm_cache
+from .artifacts import Artifacts
 from .automaton import Automaton, build_automaton
 from .cache import cache_key
 from .cell import Cell, expand_path
-from .expansion import GOAL_POSE, START_POSE, Deadline, Expander, Query, SearchTimeout
+from .expansion import Expander
 from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
@@ -46,6 +46,7 @@ from .request import PlanningRequest, RequestError, away_from_home, start_config
 from .roadmap import RoadmapGraph
 from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
 from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
+from .search_types import GOAL_POSE, START_POSE, Deadline, Query, SearchTimeout
 from .timing import workcell_joint_names
 
 QUATERNION_TOLERANCE = 1e-3

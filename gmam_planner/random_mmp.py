@@ -48,10 +48,11 @@ import time
 
 import numpy as np
 
-from .expansion import Expander, Node, SearchTimeout
+from .expansion import Expander
 from .online_transitions import OnlineExpander
 from .plan import PlanStatistics
 from .search import EXHAUSTED, TIMEOUT, SearchResult, solved, verify_chain
+from .search_types import Node, SearchTimeout
 
 
 class RandomMMP:

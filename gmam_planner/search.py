@@ -40,8 +40,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .expansion import GOAL, START, START_POSE, GOAL_POSE, Deadline, Expander, Node, SearchTimeout
+from .expansion import Expander
 from .plan import ModeTransition, Plan, PlanStatistics
+from .search_types import GOAL, START, Node, SearchTimeout
 from .shortcut import shortcut_plan
 from .timing import cell_timing, paper_duration, time_segments
 

@@ -26,7 +26,8 @@ from __future__ import annotations
 import logging
 from dataclasses import replace
 
-from .expansion import GOAL, Candidate, Expander, Node, SearchTimeout, Transition
+from .expansion import Expander
+from .search_types import GOAL, Candidate, Node, SearchTimeout, Transition
 
 log = logging.getLogger(__name__)
 

@@ -57,7 +57,7 @@ _POSE_KINDS = {"stable": 2, "handoff": 4}  # task-invariant pose keys and their 
 
 def settings() -> dict[str, Any]:
     """The module constants the stored results depend on (checked on load)."""
-    from . import expansion as ex
+    from . import search_types as ex
     from .primitives import ARM_REACH
     return {"retreat_distance": ex.RETREAT_DISTANCE, "lift_height": ex.LIFT_HEIGHT,
             "extract_distance": ex.EXTRACT_DISTANCE, "cartesian_step": ex.CARTESIAN_STEP,

@@ -583,7 +583,6 @@ class Workcell:
         if mode == self._mode:
             return
         pb = self._pb
-        n = len(self.arms)
         all_arms = self._all_arms_bits
         current = self._filter_state
         for owner, keys in self._colliders.items():

@@ -1,5 +1,4 @@
 """The preprocessing pipeline on the shelves cell with small counts, and its cache."""
-from pathlib import Path
 
 import numpy as np
 import pytest
