@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 
 from .params import ParameterError
@@ -38,13 +39,28 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    # SIGTERM (a process manager, `timeout`) stops a command the way Ctrl-C does: installed
+    # before rclpy's own handler, which chains to it, so nodes are cleaned up and no traceback
+    # of the shut-down context is printed
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(modules[args.command].run(args) or 0)
     except ParameterError as exc:
         print(f"gmam {args.command}: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"gmam {args.command}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         return 130
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM: a KeyboardInterrupt, so whatever cleans up after Ctrl-C cleans up after it too."""
+
+
+def _terminate(signum, frame) -> None:
+    raise Terminated()
 
 
 if __name__ == "__main__":

@@ -1,0 +1,79 @@
+"""SIGTERM (a process manager, `docker stop`, `timeout`) stops a `gmam` command the way Ctrl-C
+does: nodes it started are stopped with it, and it exits with a one-line message."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from conftest import CONFIG
+
+GMAM = str(Path(sys.executable).parent / "gmam")
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _reap(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+
+
+def test_sigterm_stops_gmam_launch_and_its_three_nodes(ros_env):
+    proc = subprocess.Popen([GMAM, "launch", "--params", str(CONFIG / "shelves.yaml")], env=ros_env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    nodes: list[int] = []
+    try:
+        deadline = time.monotonic() + 60.0
+        while len(_children(proc.pid)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        nodes = _children(proc.pid)
+        assert len(nodes) == 3, "the three nodes did not start"
+        time.sleep(3.0)  # past their rclpy start-up
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60.0)
+    finally:
+        _reap(proc)
+        leftover = [pid for pid in nodes if _alive(pid)]
+        for pid in leftover:  # never leave nodes behind, whatever failed
+            os.kill(pid, signal.SIGKILL)
+    assert not leftover, "nodes outlived gmam launch"
+    assert "stopping nodes" in out
+    assert "Traceback" not in out
+
+
+def test_sigterm_while_waiting_for_the_service_exits_with_a_message(ros_env):
+    env = dict(ros_env, ROS_DOMAIN_ID=str((int(ros_env["ROS_DOMAIN_ID"]) + 17) % 200 + 10))  # no planner there
+    proc = subprocess.Popen([GMAM, "plan", "--params", str(CONFIG / "shelves.yaml"), "--start", "0.55,1.10,0.822",
+                             "--goal", "0.47,-0.96,0.772", "--wait", "120"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(6.0)  # rclpy is up and the client waits for the service
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30.0)
+    finally:
+        _reap(proc)
+    assert proc.returncode == 143
+    assert "gmam plan: terminated" in err and "Traceback" not in err
