@@ -27,6 +27,7 @@ import numpy as np
 from .artifacts import ArmGrasp, Grasp, Handoff, StablePose
 from .cell import ArmSet, Cell, SigEdge, format_arm_set
 from .geometry import Pose, matrix_to_quat, quat_to_matrix, yaw_quat
+from .params import ParameterError
 from .workcell import IK_LINE_DAMPING
 
 log = logging.getLogger(__name__)
@@ -516,7 +517,15 @@ def gripper_opening(wc, arm: str) -> float:
 
 def make_context(wc, cell: Cell, grasps: list[Grasp] | None = None) -> _Context:
     if grasps is None:
-        opening = min(gripper_opening(wc, a) for a in wc.arms)  # every arm must fit every grasp
+        widths = {a: gripper_opening(wc, a) for a in wc.arms}
+        opening = min(widths.values())  # every arm must fit every grasp
+        if not (np.asarray(cell.obj.size, dtype=float) <= opening - GRASP_MARGIN).any():
+            # the geometry decides, so this is found here rather than when the file is read
+            narrowest = min(widths, key=widths.get)
+            raise ParameterError("object.size", [float(v) for v in cell.obj.size],
+                                 f"no side fits between the open fingers: arm {narrowest!r} opens "
+                                 f"{opening * 1000:.1f} mm, so one side must be at most "
+                                 f"{(opening - GRASP_MARGIN) * 1000:.1f} mm")
         grasps = grasp_family(cell.obj.size, opening=opening)
     return _Context(wc, cell, grasps, _shoulders(wc), home_configs(wc), cell.preprocessing.ik_restarts)
 

@@ -131,3 +131,19 @@ def test_sig_report_shelves(shelves):
     rep = pr.check_sigs(cell, stable, handoffs)
     assert rep.unrealisable_h == []  # left:right handoff exists
     assert rep.unrealisable_s == []  # SIG_s is empty
+
+
+def test_an_object_no_gripper_can_close_on_is_a_parameter_error_naming_object_size():
+    """Only the workcell knows how far the fingers open, so the cell file reads fine and the
+    error comes when the grasps are made: named like every other bad parameter, so the CLI
+    and the nodes report it instead of a traceback."""
+    from gmam_planner.params import ParameterError
+    from gmam_planner.workcell import Workcell
+    cell = small_cell("shelves", **{"object.size": [0.2, 0.2, 0.14]})
+    wc = Workcell(cell)
+    try:
+        with pytest.raises(ParameterError) as err:
+            pr.make_context(wc, cell)
+    finally:
+        wc.close()
+    assert err.value.name == "object.size" and "42.2 mm" in str(err.value)
