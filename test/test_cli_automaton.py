@@ -47,6 +47,8 @@ def test_plot_and_fig7(tmp_path, capsys):
 @pytest.mark.parametrize("argv,fragment", [
     (["--arms", "3", "--k", "5"], "--k"),
     (["--arms", "0", "--k", "1"], "--arms"),
+    (["--arms", "65", "--k", "1"], "--arms"),
+    (["--arms", "30", "--k", "3", "--plot", "big.png"], "--plot"),
     ([], "--params"),
 ])
 def test_bad_arguments(capsys, argv, fragment):
@@ -60,3 +62,26 @@ def test_bad_cell_file_exit_code_and_message(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "sig_h" in proc.stderr and "unknown arm 'q'" in proc.stderr
+
+
+def test_a_graph_too_large_to_build_is_counted_in_closed_form(capsys):
+    """--arms 30 --k 3 has 33 billion edges: counted, not built, and said so."""
+    from math import comb
+    from gmam_planner.automaton import closed_form_counts
+    out = run_json(capsys, "--arms", "30", "--k", "3")
+    assert out["closed_form"] is True and len(out["arms"]) == 30
+    assert {k: out[k] for k in ("stable_states", "handoff_states", "edges", "total_edges")} == closed_form_counts(comb(30, 3))
+    assert main(["automaton", "--arms", "30", "--k", "3"]) == 0
+    assert "closed-form counts" in capsys.readouterr().out
+
+
+def test_the_largest_graphs_still_built_agree_with_the_closed_form(capsys):
+    """Just under the build limit the command builds the graph; its counts are the closed form's."""
+    from math import comb
+    from gmam_planner.automaton import closed_form_counts
+    from gmam_planner.commands.automaton_cmd import BUILD_LIMIT
+    built = run_json(capsys, "--arms", "12", "--k", "2")  # 148,137 edges
+    assert "closed_form" not in built and built["total_edges"] <= BUILD_LIMIT
+    assert built["edges"] == closed_form_counts(comb(12, 2))["edges"]
+    full = run_json(capsys, "--arms", "6", "--full")  # 129,024 edges
+    assert full["edges"] == closed_form_counts(2 ** 6 - 1)["edges"]
