@@ -529,13 +529,17 @@ def read_messages(path: Path, topics=None):
     still reads: the field is then absent from its messages.  Our own definitions are used
     only for a bag without any.
     """
-    from rosbags.highlevel import AnyReader
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.rosbag2.errors import ReaderError
 
     from gmam_msgs_py.typestore import typestore
-    with AnyReader([Path(path)], default_typestore=typestore()) as reader:
-        conns = [c for c in reader.connections if topics is None or c.topic in topics]
-        for conn, ns, raw in reader.messages(connections=conns):
-            yield conn.topic, ns, conn.msgtype, reader.deserialize(raw, conn.msgtype)
+    try:
+        with AnyReader([Path(path)], default_typestore=typestore()) as reader:
+            conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            for conn, ns, raw in reader.messages(connections=conns):
+                yield conn.topic, ns, conn.msgtype, reader.deserialize(raw, conn.msgtype)
+    except (AnyReaderError, ReaderError) as exc:  # missing or damaged files: say which bag
+        raise BagError(f"{path}: {exc}") from exc
 
 
 def read_plan_bag(path: Path) -> tuple[dict, Plan]:

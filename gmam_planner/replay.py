@@ -74,10 +74,16 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
     """
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
 
     if not rate > 0:
         raise ValueError(f"rate must be > 0, got {rate}")
     path = Path(path)
+    try:
+        with Reader(path):  # opened once before any node is made: metadata and files are there
+            pass
+    except ReaderError as exc:
+        raise _bag.BagError(f"{path}: {exc}") from exc
     own_context = None
     if node is None:
         import rclpy
@@ -209,6 +215,10 @@ def bag_samples(path: Path) -> tuple[np.ndarray, list[str], np.ndarray, np.ndarr
     return (np.array(times), names, np.array(positions), np.array(otimes), np.array(oposes).reshape(-1, 7))
 
 
+class CellMismatchError(_bag.BagError):
+    """The bag was planned in another cell: none of this cell's arm joints is in it."""
+
+
 def frame_times(duration: float, fps: float) -> np.ndarray:
     return _bag.sample_times(duration, fps)
 
@@ -243,7 +253,7 @@ def render_bag(path: Path, out: Path, cell, fps: float = 10.0, width: int = 480,
         if all(n in index for n in jn):
             arms[arm] = np.array([index[n] for n in jn])
     if not arms:
-        raise _bag.BagError(f"none of the cell's arms ({', '.join(wc.cell.arms)}) has its joints in {path}")
+        raise CellMismatchError(f"none of the cell's arms ({', '.join(wc.cell.arms)}) has its joints in {path}")
     ft = frame_times(float(times[-1]) if len(times) else 0.0, fps)
     if max_frames is not None:
         ft = ft[:max_frames]
@@ -303,4 +313,4 @@ if __name__ == "__main__":  # pragma: no cover
     raise SystemExit(main())
 
 
-__all__ = ["OBJECT_POSE_TOPIC", "bag_samples", "main", "render_bag", "replay_bag"]
+__all__ = ["OBJECT_POSE_TOPIC", "CellMismatchError", "bag_samples", "main", "render_bag", "replay_bag"]

@@ -10,9 +10,15 @@ from ..params import ParameterError
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("bag", metavar="BAG", help="a rosbag2 directory written by the planner")
     p.add_argument("--render", metavar="OUT", help="animate in the simulated cell: OUT.gif, or a folder for PNG frames")
-    p.add_argument("--params", metavar="FILE", help="cell parameters file (for --render; default: the cell recorded in the bag)")
+    p.add_argument("--params", metavar="FILE", help="the cell parameters file the bag was planned in (needed for --render)")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor")
     p.add_argument("--fps", type=int, default=10, help="frames per second of the animation")
+
+
+def _bad_bag(bag: Path, exc: Exception) -> ParameterError:
+    text = str(exc)
+    prefix = f"{bag}: "  # the error names the bag; the parameter error shows it already
+    return ParameterError("BAG", str(bag), text[len(prefix):] if text.startswith(prefix) else text)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -21,15 +27,27 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("BAG", str(bag), "not a rosbag2 directory (no metadata.yaml)")
     if args.rate <= 0:
         raise ParameterError("--rate", args.rate, "must be > 0")
+    if args.fps < 1:
+        raise ParameterError("--fps", args.fps, "must be >= 1")
+    from ..bag import BagError
     if args.render:
         from ..cell import load_cell
-        from ..replay import render_bag
+        from ..replay import CellMismatchError, render_bag
         if not args.params:
             raise ParameterError("--params", None, "--render needs the cell file the bag was planned in")
-        render_bag(bag, Path(args.render), load_cell(args.params, require_geometry=True), fps=args.fps)
+        cell = load_cell(args.params, require_geometry=True)
+        try:
+            render_bag(bag, Path(args.render), cell, fps=args.fps)
+        except CellMismatchError as exc:
+            raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
+        except BagError as exc:
+            raise _bad_bag(bag, exc) from None
         print(f"wrote {args.render}")
         return 0
     from ..replay import replay_bag
-    counts = replay_bag(bag, rate=args.rate)
+    try:
+        counts = replay_bag(bag, rate=args.rate)
+    except BagError as exc:
+        raise _bad_bag(bag, exc) from None
     print("replayed " + ", ".join(f"{topic}: {n}" for topic, n in sorted(counts.items())))
     return 0
