@@ -96,6 +96,26 @@ class Automaton:
         """Edges incident to a state (self-edges once)."""
         return [e for e in self.edges if index in (e.source, e.target)]
 
+    def difference(self, other: "Automaton") -> str | None:
+        """What makes ``other`` a different G_MAM (arms, k, states or edges), None if none does.
+        States and edges are compared by name, in any order."""
+        if self.arms != other.arms:
+            return f"arms {', '.join(other.arms)} instead of {', '.join(self.arms)}"
+        if self.k != other.k:
+            return f"k = {other.k} instead of {self.k}"
+
+        def edges(a: "Automaton") -> list[tuple]:
+            return sorted((e.type, *sorted((a.states[e.source].name, a.states[e.target].name)), e.acting_arms)
+                          for e in a.edges)
+
+        if sorted(st.name for st in self.states) != sorted(st.name for st in other.states) or \
+                edges(self) != edges(other):
+            mine, theirs = self.summary(), other.summary()
+            return (f"{theirs['stable_states']} stable + {theirs['handoff_states']} handoff states and "
+                    f"{theirs['total_edges']} edges instead of {mine['stable_states']} + {mine['handoff_states']} "
+                    f"and {mine['total_edges']} (other SIGs)")
+        return None
+
     def edge_counts(self) -> dict[str, int]:
         counts = dict.fromkeys(EDGE_TYPES, 0)
         for e in self.edges:

@@ -109,3 +109,11 @@ def test_fig7_counts_agree_with_constructed_graphs():
         for k in (1, 2, 3):
             if k <= n:
                 assert counts["reduced"][k][n] == sum(mode_count(build_automaton(generic_arms(n), k).summary()))
+
+
+def test_difference_names_what_makes_another_automaton():
+    a = build_automaton(("l", "r"), 1, [], [(("l",), ("r",))])
+    assert a.difference(build_automaton(("l", "r"), 1, [], [(("l",), ("r",))])) is None
+    assert a.difference(build_automaton(("l", "r", "x"), 1)).startswith("arms l, r, x instead of l, r")
+    assert a.difference(build_automaton(("l", "r"), 2)) == "k = 2 instead of 1"
+    assert "other SIGs" in a.difference(build_automaton(("l", "r"), 1))  # complete SIG_s adds a move edge

@@ -27,12 +27,13 @@ from gmam_msgs_py.artifacts_conv import artifacts_from_msgs
 from gmam_msgs_py.automaton_conv import automaton_from_msg
 from gmam_msgs_py.plan_conv import fill_response, statistics_to_msg
 
+from ..automaton import build_automaton
 from ..bag import write_plan_bag
 from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
 from ..workcell import BAXTER_URDF, Workcell, find_share_dir
-from .common import LATCHED, PLAN_SERVICE, run_node
+from .common import IGNORED_INPUT, LATCHED, PLAN_SERVICE, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
 
@@ -56,6 +57,9 @@ class PlannerNode(Node):
         urdf = (find_share_dir() / BAXTER_URDF).read_text()
         self._descriptions = {robot.name: urdf for robot in self.cell.robots}
         self._received: dict[str, object] = {}
+        # topic -> why its message was ignored (another cell's file): said in NOT_READY answers
+        self._rejected: dict[str, str] = {}
+        self._expected = build_automaton(self.cell.arms, self.cell.k, self.cell.sig_s, self.cell.sig_h)
         self.planner: Planner | None = None
         for key, (msg_type, topic) in _INPUTS.items():
             self.create_subscription(msg_type, topic, lambda m, k=key: self._receive(k, m), LATCHED)
@@ -84,9 +88,16 @@ class PlannerNode(Node):
             self.get_logger().error(f"inconsistent preprocessing artifacts: {exc}")
             return
         if artifacts.cell_hash != self.cell.digest():
-            self.get_logger().error("preprocessing artifacts are for a different cell file; ignoring them")
+            self._reject(ARTIFACTS_TOPIC, "the preprocessing artifacts are for a different cell file")
             return
+        self._rejected.pop(ARTIFACTS_TOPIC, None)
         automaton = automaton_from_msg(self._received["automaton"])
+        difference = self._expected.difference(automaton)
+        if difference is not None:
+            # graph_node runs with another cell file: every query would fail on it
+            self._reject(AUTOMATON_TOPIC, f"its G_MAM has {difference} for this cell's file")
+            return
+        self._rejected.pop(AUTOMATON_TOPIC, None)
         planner = Planner(self.cell, self.workcell, automaton, artifacts)
         if self.cell.planner.warm_up:
             self._warm_up(planner)
@@ -95,6 +106,12 @@ class PlannerNode(Node):
             f"ready: {len(artifacts.stable_poses)} stable poses, {len(artifacts.handoffs)} handoffs, "
             f"roadmaps {', '.join(f'{a}={len(r.vertices)}' for a, r in artifacts.roadmaps.items())}; "
             f"serving {PLAN_SERVICE}")
+
+    def _reject(self, topic: str, reason: str) -> None:
+        self._rejected[topic] = reason
+        keeps = "; still serving with the earlier one" if self.planner is not None else ""
+        self.get_logger().error(f"ignoring {topic}: {reason} (is its node running with another cell "
+                                f"file?){keeps}")
 
     def _warm_up(self, planner: Planner) -> None:
         """Load the warm cache, else compute and save it (planner.warm_up); never fatal."""
@@ -114,7 +131,9 @@ class PlannerNode(Node):
     def _serve(self, req: PlanManipulation.Request, res: PlanManipulation.Response) -> PlanManipulation.Response:
         if self.planner is None:
             res.success, res.status = False, PlanManipulation.Response.NOT_READY
-            res.message = "planner not ready: waiting for " + ", ".join(self._missing())
+            reasons = [f"waiting for {', '.join(self._missing())}"] if self._missing() else []
+            reasons += [f"{IGNORED_INPUT}{topic}: {why}" for topic, why in self._rejected.items()]
+            res.message = "planner not ready: " + "; ".join(reasons)
             return res
         request = PlanningRequest(
             object_start=raw_pose(req.object_start), object_goal=raw_pose(req.object_goal),
