@@ -5,6 +5,7 @@ import argparse
 import json
 
 from ..cell import load_cell
+from ..params import ParameterError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -17,6 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..preprocess import preprocess
+    if args.jobs is not None and not 1 <= args.jobs <= 64:
+        raise ParameterError("--jobs", args.jobs, "must be in [1, 64] (as preprocessing.jobs)")
     cell = load_cell(args.params, require_geometry=True)
     _, report = preprocess(cell, cache_dir=args.cache_dir, progress=not args.no_progress, jobs=args.jobs)
     if args.json:

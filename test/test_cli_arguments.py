@@ -1,4 +1,5 @@
-"""`gmam plan` and `gmam replay` answer bad arguments with the argument's name, before any ROS call."""
+"""`gmam plan`, `replay`, `render` and `preprocess` answer bad arguments with the argument's name
+(before any ROS call or computation), exit status 2 and no traceback."""
 from __future__ import annotations
 
 import shutil
@@ -43,3 +44,14 @@ def test_rendering_a_bag_in_another_cell_names_the_cell_file(tmp_path, capsys):
     table = str(CONFIG / "table.yaml")
     assert main(["replay", str(OLD_BAG), "--params", table, "--render", str(tmp_path / "x.gif"), "--fps", "0"]) == 2
     assert "parameter '--fps' = 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["render", "--params", SHELVES, "--out", "cell.txt"], "parameter '--out' = 'cell.txt': must name a .png file"),
+    (["render", "--params", SHELVES, "--out", "cell.png", "--width", "0"], "parameter '--width' = 0"),
+    (["render", "--params", SHELVES, "--out", "cell.png", "--height", "9000"], "parameter '--height' = 9000"),
+    (["preprocess", "--params", SHELVES, "--jobs", "0"], "parameter '--jobs' = 0: must be in [1, 64]"),
+])
+def test_bad_render_and_preprocess_arguments_are_named(capsys, argv, fragment):
+    assert main(argv) == 2
+    assert fragment in capsys.readouterr().err
