@@ -42,6 +42,8 @@ class Report:
     roadmaps: dict[str, dict[str, int]] = field(default_factory=dict)  # arm -> vertices, edges
     sig_check: list[str] = field(default_factory=list)
     jobs: int = 1
+    # support surface -> stable poses kept on it; 0 means no arm can grasp the object there
+    surfaces: dict[str, int] = field(default_factory=dict)
 
     @property
     def total_time(self) -> float:
@@ -57,6 +59,10 @@ class Report:
             out.append("counts: " + ", ".join(f"{k} {v}" for k, v in self.counts.items()))
         for arm, rm in self.roadmaps.items():
             out.append(f"roadmap {arm}: {rm['vertices']} vertices, {rm['edges']} edges")
+        if self.surfaces:
+            out.append("stable poses per surface: " + ", ".join(f"{s} {n}" for s, n in self.surfaces.items()))
+            out += [f"warning: surface {s!r} has no stable pose: no arm can grasp the object resting on it"
+                    for s, n in self.surfaces.items() if n == 0]
         out += [f"SIG check: {line}" for line in self.sig_check]
         return out
 
@@ -64,6 +70,10 @@ class Report:
         d = asdict(self)
         d["total_time"] = self.total_time
         return d
+
+
+def _surface_counts(cell: Cell, a: Artifacts) -> dict[str, int]:
+    return {name: sum(sp.surface == name for sp in a.stable_poses) for name in cell.support_surfaces}
 
 
 def _counts(a: Artifacts) -> dict[str, int]:
@@ -198,6 +208,7 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
             report.times["load"] = time.monotonic() - t_start
             report.times["total"] = report.times["load"]
             report.counts = _counts(cached)
+            report.surfaces = _surface_counts(cell, cached)
             report.roadmaps = {a: {"vertices": len(r.vertices), "edges": len(r.edges)} for a, r in cached.roadmaps.items()}
             say(f"artifacts of cell '{cell.name}' loaded from {report.cache_path}")
             return cached, report
@@ -261,6 +272,7 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
     times["save"] = time.monotonic() - t
     times["total"] = time.monotonic() - t_start
     report.counts = _counts(artifacts)
+    report.surfaces = _surface_counts(cell, artifacts)
     report.roadmaps = {a: {"vertices": len(r.vertices), "edges": len(r.edges)} for a, r in artifacts.roadmaps.items()}
     for line in report.sig_check:
         say(f"SIG check: {line}")

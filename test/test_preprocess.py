@@ -25,6 +25,20 @@ def test_report(run):
     assert set(report.roadmaps) == set(cell.arms)
     assert any("roadmap left" in line for line in report.lines())
     assert report.as_dict()["loaded_from_cache"] is False
+    assert list(report.surfaces) == list(cell.support_surfaces)
+    assert sum(report.surfaces.values()) == len(artifacts.stable_poses)
+
+
+def test_the_report_warns_of_a_surface_no_arm_can_grasp_on_even_from_the_cache(run):
+    """A goal bin out of every arm's reach leaves its surface without stable poses: the
+    report says so whether the artifacts were computed or loaded."""
+    from gmam_planner.preprocess import Report
+    cell, cache, artifacts, report = run
+    _, again = preprocess(cell, cache_dir=cache, progress=False, jobs=1)
+    assert again.loaded_from_cache and again.surfaces == report.surfaces
+    lines = Report("c", "k", "p", True, surfaces={"shelf_low": 2, "bin": 0}).lines()
+    assert "stable poses per surface: shelf_low 2, bin 0" in lines
+    assert "warning: surface 'bin' has no stable pose: no arm can grasp the object resting on it" in lines
 
 
 def test_seeds_are_roadmap_vertices(run):
