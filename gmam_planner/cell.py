@@ -19,6 +19,7 @@ SigEdge = tuple[ArmSet, ArmSet]
 
 ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
+MAX_JOBS = 64  # preprocessing.jobs and gmam preprocess --jobs
 ARM_SIDES = ("left", "right")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 # Set by rclpy itself on every node; they reach the cell's dictionary when given with -p.
@@ -262,7 +263,7 @@ def _parse_preprocessing(params: Params) -> PreprocessingParams:
         roadmap_milestones=get_int(params, p + "roadmap_milestones", d.roadmap_milestones, lo=10, hi=200000),
         ik_restarts=get_int(params, p + "ik_restarts", d.ik_restarts, lo=1, hi=1000),
         cache_dir=get_str(params, p + "cache_dir", d.cache_dir),
-        jobs=get_int(params, p + "jobs", d.jobs, lo=1, hi=64),
+        jobs=get_int(params, p + "jobs", d.jobs, lo=1, hi=MAX_JOBS),
     )
 
 

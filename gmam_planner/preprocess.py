@@ -72,8 +72,11 @@ class Report:
         return d
 
 
-def _surface_counts(cell: Cell, a: Artifacts) -> dict[str, int]:
-    return {name: sum(sp.surface == name for sp in a.stable_poses) for name in cell.support_surfaces}
+def _describe(report: "Report", cell: Cell, a: Artifacts) -> None:
+    """The report's counts of the artifacts, computed or loaded."""
+    report.counts = _counts(a)
+    report.surfaces = {name: sum(sp.surface == name for sp in a.stable_poses) for name in cell.support_surfaces}
+    report.roadmaps = {arm: {"vertices": len(r.vertices), "edges": len(r.edges)} for arm, r in a.roadmaps.items()}
 
 
 def _counts(a: Artifacts) -> dict[str, int]:
@@ -207,9 +210,7 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
             report.loaded_from_cache = True
             report.times["load"] = time.monotonic() - t_start
             report.times["total"] = report.times["load"]
-            report.counts = _counts(cached)
-            report.surfaces = _surface_counts(cell, cached)
-            report.roadmaps = {a: {"vertices": len(r.vertices), "edges": len(r.edges)} for a, r in cached.roadmaps.items()}
+            _describe(report, cell, cached)
             say(f"artifacts of cell '{cell.name}' loaded from {report.cache_path}")
             return cached, report
 
@@ -271,9 +272,7 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
             logger.warning("could not write the artifact cache %s: %s", root, exc)
     times["save"] = time.monotonic() - t
     times["total"] = time.monotonic() - t_start
-    report.counts = _counts(artifacts)
-    report.surfaces = _surface_counts(cell, artifacts)
-    report.roadmaps = {a: {"vertices": len(r.vertices), "edges": len(r.edges)} for a, r in artifacts.roadmaps.items()}
+    _describe(report, cell, artifacts)
     for line in report.sig_check:
         say(f"SIG check: {line}")
     return artifacts, report

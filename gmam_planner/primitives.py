@@ -519,14 +519,14 @@ def make_context(wc, cell: Cell, grasps: list[Grasp] | None = None) -> _Context:
     if grasps is None:
         widths = {a: gripper_opening(wc, a) for a in wc.arms}
         opening = min(widths.values())  # every arm must fit every grasp
-        if not (np.asarray(cell.obj.size, dtype=float) <= opening - GRASP_MARGIN).any():
-            # the geometry decides, so this is found here rather than when the file is read
+        try:
+            grasps = grasp_family(cell.obj.size, opening=opening)
+        except ValueError as exc:  # no side fits: the geometry decides, so it is found only here
             narrowest = min(widths, key=widths.get)
             raise ParameterError("object.size", [float(v) for v in cell.obj.size],
                                  f"no side fits between the open fingers: arm {narrowest!r} opens "
                                  f"{opening * 1000:.1f} mm, so one side must be at most "
-                                 f"{(opening - GRASP_MARGIN) * 1000:.1f} mm")
-        grasps = grasp_family(cell.obj.size, opening=opening)
+                                 f"{(opening - GRASP_MARGIN) * 1000:.1f} mm") from exc
     return _Context(wc, cell, grasps, _shoulders(wc), home_configs(wc), cell.preprocessing.ik_restarts)
 
 

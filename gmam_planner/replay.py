@@ -79,11 +79,6 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
     if not rate > 0:
         raise ValueError(f"rate must be > 0, got {rate}")
     path = Path(path)
-    try:
-        with Reader(path):  # opened once before any node is made: metadata and files are there
-            pass
-    except ReaderError as exc:
-        raise _bag.BagError(f"{path}: {exc}") from exc
     own_context = None
     if node is None:
         import rclpy
@@ -182,6 +177,8 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
                 stop.wait(linger)
             else:
                 time.sleep(linger)
+    except ReaderError as exc:  # missing or damaged files: say which bag
+        raise _bag.BagError(f"{path}: {exc}") from exc
     finally:
         if own_context is not None:
             import rclpy

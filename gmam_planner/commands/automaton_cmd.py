@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import json
-
 from math import comb
 
 from ..automaton import (Automaton, build_automaton, build_exhaustive, closed_form_counts, generic_arms,
@@ -23,7 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fig7", metavar="FILE.png", help="reproduce Fig. 7 (reduced vs exhaustive mode counts)")
 
 
-# Beyond this many edges (about 5 s and 1 GB to build) the generic graphs are counted with
+# Beyond this many edges (about 5 s to build) the generic graphs are counted with
 # the closed forms, which agree with the built graphs (test_cli_automaton.py)
 BUILD_LIMIT = 500_000
 MAX_ARMS = 64

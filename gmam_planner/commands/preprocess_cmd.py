@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..cell import load_cell
+from ..cell import MAX_JOBS, load_cell
 from ..params import ParameterError
 
 
@@ -18,8 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..preprocess import preprocess
-    if args.jobs is not None and not 1 <= args.jobs <= 64:
-        raise ParameterError("--jobs", args.jobs, "must be in [1, 64] (as preprocessing.jobs)")
+    if args.jobs is not None and not 1 <= args.jobs <= MAX_JOBS:
+        raise ParameterError("--jobs", args.jobs, f"must be in [1, {MAX_JOBS}] (as preprocessing.jobs)")
     cell = load_cell(args.params, require_geometry=True)
     _, report = preprocess(cell, cache_dir=args.cache_dir, progress=not args.no_progress, jobs=args.jobs)
     if args.json:

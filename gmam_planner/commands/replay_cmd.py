@@ -16,9 +16,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _bad_bag(bag: Path, exc: Exception) -> ParameterError:
-    text = str(exc)
-    prefix = f"{bag}: "  # the error names the bag; the parameter error shows it already
-    return ParameterError("BAG", str(bag), text[len(prefix):] if text.startswith(prefix) else text)
+    # the error names the bag; the parameter error shows it already
+    return ParameterError("BAG", str(bag), str(exc).removeprefix(f"{bag}: "))
 
 
 def run(args: argparse.Namespace) -> int:
