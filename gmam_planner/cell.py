@@ -20,6 +20,7 @@ SigEdge = tuple[ArmSet, ArmSet]
 ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 MAX_JOBS = 64  # preprocessing.jobs and gmam preprocess --jobs
+MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mistake
 ARM_SIDES = ("left", "right")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 # Set by rclpy itself on every node; they reach the cell's dictionary when given with -p.
@@ -81,6 +82,7 @@ class PlannerParams:
     # paper's model: the URDF velocity limits, instant velocity changes)
     velocity_scaling: float = 1.0  # fraction of the URDF velocity limits, (0, 1]
     max_acceleration: tuple[float, ...] | None = None  # rad/s^2 per joint s0..w2; None = unlimited
+    gripper_time: float = 0.0  # s the arms stand still at every grasp and release
 
 
 @dataclass(frozen=True)
@@ -277,6 +279,7 @@ def _parse_planner(params: Params) -> PlannerParams:
         velocity_scaling=get_float(params, "planner.velocity_scaling", d.velocity_scaling, lo=0.0, hi=1.0,
                                    lo_open=True),
         max_acceleration=_parse_max_acceleration(params),
+        gripper_time=get_float(params, "planner.gripper_time", d.gripper_time, lo=0.0, hi=MAX_GRIPPER_TIME),
     )
 
 

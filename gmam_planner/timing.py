@@ -15,7 +15,11 @@ segment's fixed pose, or follows the first holding arm's grasp.
 For execution on a real arm the trajectory can be timed otherwise (``planner.velocity_scaling``
 and ``planner.max_acceleration``): the velocity limits scaled, and with acceleration limits
 every segment timed from rest to rest by :mod:`accel_timing`, with velocities and
-accelerations at the points.  The search's costs keep the paper's model either way.
+accelerations at the points.  ``planner.gripper_time`` holds the arms still at every grasp and
+release while the gripper closes or opens: the point where the holders change is repeated that
+much later, the old holders at the first, the new ones at the second (at a handoff, twice: the
+receiving gripper closes, then the giving one opens).  The search's costs keep
+the paper's model either way.
 """
 from __future__ import annotations
 
@@ -100,14 +104,16 @@ def holder_label(holding: dict[str, Pose] | Sequence[str], arms: Sequence[str]) 
 @dataclass(frozen=True)
 class ExecutionTiming:
     """How the returned trajectory is timed: the velocity limits times ``velocity_scaling``;
-    ``max_acceleration`` (J,) rad/s^2, or None for instant velocity changes (the paper's)."""
+    ``max_acceleration`` (J,) rad/s^2, or None for instant velocity changes (the paper's);
+    ``gripper_time`` s of standstill at every grasp and release (the paper's: 0)."""
 
     velocity_scaling: float = 1.0
     max_acceleration: np.ndarray | None = None
+    gripper_time: float = 0.0
 
     @property
     def is_paper_model(self) -> bool:
-        return self.velocity_scaling == 1.0 and self.max_acceleration is None
+        return self.velocity_scaling == 1.0 and self.max_acceleration is None and self.gripper_time == 0.0
 
 
 def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
@@ -122,8 +128,11 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
     segments share their boundary point (a segment's first point equals the previous one's
     last); the duplicate is dropped so times strictly increase, except where a segment has a
     single point.  ``object_from_grasp`` is needed when a segment holds the object.  With
-    ``timing.max_acceleration`` the trajectory carries velocities and accelerations.  The
-    end time of every segment is appended to ``segment_ends`` when given.
+    ``timing.max_acceleration`` the trajectory carries velocities and accelerations.  With
+    ``timing.gripper_time``, the point where the holders change (a grasp or release between
+    segments; a handoff is both, the grasp first) is held that long per gripper: the gripper acts at the start of the segment with the new
+    holders, inside its time.  The end time of every segment is appended to ``segment_ends``
+    when given.
     """
     vmax = np.asarray(vmax, dtype=float) * timing.velocity_scaling
     J = len(joint_names)
@@ -158,14 +167,35 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
         if points and np.allclose(points[-1], dense[0], atol=1e-9):
             start = 1  # shared boundary point
             prev = set(filter(None, holders[-1].split("+")))
-            if holders[-1] != label and prev <= set(seg.holding):
-                # a grasp: the boundary point belongs to both; record the new holder from here on
-                holders[-1] = label
             # a release keeps the boundary point held (the arms let go after it); where the
             # object comes to rest there, it takes the resting pose (carried FK agrees to IK
             # tolerance) so the object never moves while nobody holds it
             if carrier is None and seg.object_pose is not None:
                 poses[-1] = seg.object_pose.as_list()
+            if holders[-1] != label and timing.gripper_time > 0.0:
+                # the grippers close, then open, with the arms at rest: the same point again
+                # after each; at a handoff both arms hold it in between.  A grasp ends the
+                # segment that brought the gripper there, a release starts the next one.
+                now = set(seg.holding)
+                steps = []
+                if now - prev:
+                    steps.append((holder_label(prev | now, arms), True))
+                if prev - now:
+                    steps.append((label, False))
+                for step, grasp in steps:
+                    t += timing.gripper_time
+                    times.append(t)
+                    points.append(points[-1].copy())
+                    poses.append(list(poses[-1]))
+                    holders.append(step)
+                    if amax is not None:
+                        vels.append(np.zeros(J))
+                        accs.append(np.zeros(J))
+                    if grasp and segment_ends:
+                        segment_ends[-1] = t
+            elif holders[-1] != label and prev <= set(seg.holding):
+                # a grasp: the boundary point belongs to both; record the new holder from here on
+                holders[-1] = label
         for i in range(start, len(dense)):
             if i > 0:
                 t += float(durations[i - 1])
@@ -208,7 +238,7 @@ def cell_timing(workcell) -> ExecutionTiming:
     amax = None
     if p.max_acceleration is not None:
         amax = np.tile(np.asarray(p.max_acceleration, dtype=float), len(workcell.arms))
-    return ExecutionTiming(p.velocity_scaling, amax)
+    return ExecutionTiming(p.velocity_scaling, amax, p.gripper_time)
 
 
 def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float = MAX_STEP,

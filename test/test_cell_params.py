@@ -165,12 +165,22 @@ def test_max_acceleration_is_one_value_or_one_per_joint(tmp_path, value, expecte
     assert load_cell(CONFIG / "shelves.yaml").planner.max_acceleration is None  # default: the paper's
 
 
+def test_gripper_time_is_a_runtime_setting_off_by_default(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.gripper_time == 0.0  # the paper's timing: grippers act instantly
+    cell = load_cell(_shelves_with(tmp_path, gripper_time=0.6), require_geometry=True)
+    assert cell.planner.gripper_time == 0.6 and cell.digest() == shipped.digest()
+
+
 @pytest.mark.parametrize("name,value,fragment", [
     ("max_acceleration", [1.0, 2.0], "expected 1 value or 7"),
     ("max_acceleration", [4.0, -1.0, 4.0, 4.0, 4.0, 4.0, 4.0], "must be > 0"),
     ("max_acceleration", "fast", "list of numbers"),
     ("velocity_scaling", 0.0, "must be > 0.0"),
     ("velocity_scaling", 1.5, "must be <= 1.0"),
+    ("gripper_time", -0.5, "must be >= 0.0"),
+    ("gripper_time", 30.0, "must be <= 10.0"),
+    ("gripper_time", "slow", "expected a number"),
 ])
 def test_bad_execution_timing_names_the_parameter(tmp_path, name, value, fragment):
     with pytest.raises(ParameterError) as info:

@@ -26,6 +26,7 @@ from gmam_planner.workcell import Workcell
 
 PARAMS = CONFIG / "shelves.yaml"
 AMAX = (3.0, 3.0, 4.0, 4.0, 6.0, 6.0, 6.0)  # rad/s^2, joints s0..w2
+GRIPPER_TIME = 0.3  # s
 
 
 @pytest.fixture(scope="module")
@@ -40,11 +41,11 @@ def session(tmp_path_factory, ros_env):
     query.write_text(json.dumps({"start": start.as_list(), "goal": goal.as_list(),
                                  "start_state": dict(zip(wc.joint_names("left"), away.tolist()))}))
     # the shipped cell, bags redirected into the test's folder, the trajectory timed for a real
-    # arm (acceleration limits per joint, as rcl passes a double array)
+    # arm (acceleration limits per joint, as rcl passes a double array; time for the grippers)
     bag_cell = tmp / "cell.yaml"
     doc = yaml.safe_load(PARAMS.read_text())
     doc["/**"]["ros__parameters"].setdefault("planner", {}).update(
-        bag_dir=str(tmp / "bags"), max_acceleration=list(AMAX))
+        bag_dir=str(tmp / "bags"), max_acceleration=list(AMAX), gripper_time=GRIPPER_TIME)
     bag_cell.write_text(yaml.safe_dump(doc))
     log = tmp / "nodes.log"
     with open(log, "w") as out, Launch(bag_cell, out=out, env=ros_env) as launch:
@@ -122,6 +123,13 @@ def test_service_trajectory_is_timed_within_the_cells_acceleration_limits(sessio
     assert np.all(np.abs(z["accelerations"]) <= limit)
     assert not z["velocities"][0].any() and not z["velocities"][-1].any()
     assert z["times"][-1] > results["solve"]["path_duration"]  # ramps: longer than the paper's timing
+    # the arms wait for the gripper wherever the holders change
+    holding = list(z["holding"])
+    changes = [i for i in range(1, len(holding)) if holding[i] != holding[i - 1]]
+    assert changes and holding[-1] == ""
+    for i in changes:
+        assert z["times"][i] - z["times"][i - 1] == pytest.approx(GRIPPER_TIME, abs=1e-6)
+        np.testing.assert_array_equal(z["positions"][i], z["positions"][i - 1])
 
 
 def test_service_bag_reads_back_with_mcap_too(session):

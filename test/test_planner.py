@@ -197,6 +197,33 @@ def test_acceleration_limited_timing_times_the_same_plan_for_a_real_arm(setup, g
         assert a.end_time == b.start_time and a.end_time in tr.times
 
 
+def test_gripper_time_adds_a_standstill_at_every_grasp_and_release(setup, gmam_result, monkeypatch):
+    """planner.gripper_time: the same plan and points, the arms still that long wherever the
+    arms holding the object change; the stages follow; the paper's path quality unchanged."""
+    import dataclasses
+    cell, wc, artifacts, planner, queries = setup
+    paper, _ = gmam_result
+    start, goal = queries[0]
+    monkeypatch.setattr(wc, "cell", dataclasses.replace(
+        cell, planner=dataclasses.replace(cell.planner, gripper_time=0.5)))
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5))
+    assert result.status == Status.SUCCESS, result.message
+    plan, tr, before = result.plan, result.plan.trajectory, paper.plan.trajectory
+    def arms(label):
+        return set(filter(None, label.split("+")))
+    # one wait per gripper: a handoff closes one and opens the other
+    changes = sum(bool(arms(b) - arms(a)) + bool(arms(a) - arms(b))
+                  for a, b in zip(before.holding[:-1], before.holding[1:]))
+    assert changes >= 2  # at least the pick and the place
+    assert tr.duration == pytest.approx(before.duration + 0.5 * changes)
+    assert len(tr.times) == len(before.times) + changes
+    assert plan.statistics.path_duration == paper.plan.statistics.path_duration
+    assert [t.cost for t in plan.transitions] == [t.cost for t in paper.plan.transitions]
+    assert plan.transitions[-1].end_time == pytest.approx(tr.duration)
+    for a, b in zip(plan.transitions[:-1], plan.transitions[1:]):
+        assert a.end_time == b.start_time and a.end_time in tr.times
+
+
 def _away(planner, wc, offset):
     """Joint names and positions with the left arm at home + ``offset`` and the right at home - offset."""
     q = {"left": planner.home["left"] + np.asarray(offset), "right": planner.home["right"] - np.asarray(offset)}

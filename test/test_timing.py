@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from gmam_planner.geometry import Pose
-from gmam_planner.timing import (MAX_STEP, MotionSegment, densify, path_duration, piece_durations,
-                                 time_parameterize)
+from gmam_planner.timing import (MAX_STEP, ExecutionTiming, MotionSegment, densify, path_duration,
+                                 piece_durations, time_parameterize)
 
 # Baxter URDF velocity limits for two arms (s0..e1 1.5 rad/s, w0..w2 4.0 rad/s)
 VMAX_ARM = np.array([1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0])
@@ -69,6 +69,67 @@ def test_segments_in_sequence_with_object_and_holder():
     assert np.allclose(traj.object_poses[0, :3], rest.position)
     assert traj.object_poses[-1, 0] == pytest.approx(2.0)
     assert np.all(np.diff(traj.times) > 0)
+
+
+def _pick_and_place(timing=ExecutionTiming()):
+    """Approach (0.5 s), carry by the right arm (0.5 s), retreat (0.5 s)."""
+    a = np.zeros(14)
+    b = a.copy()
+    b[7] = 0.75
+    c = b.copy()
+    c[11] = 2.0
+    d = c.copy()
+    d[7] = 0.0
+    rest, placed = Pose.of((1.0, 2.0, 3.0)), Pose.of((2.0, 0.0, 0.0))
+    segments = [MotionSegment(np.array([a, b]), {}, rest),
+                MotionSegment(np.array([b, c]), {"right": Pose.identity()}, None),
+                MotionSegment(np.array([c, d]), {}, placed)]
+    ends: list[float] = []
+    traj = time_parameterize(segments, ARMS, NAMES, VMAX, lambda arm, q, g: Pose.of((q[4], 0.0, 0.0)),
+                             timing=timing, segment_ends=ends)
+    return traj, ends
+
+
+@pytest.mark.parametrize("amax", [None, np.full(14, 4.0)])
+def test_gripper_time_holds_the_arms_still_at_every_grasp_and_release(amax):
+    """planner.gripper_time: the point where the holders change is repeated that much later,
+    the old holders before and the new ones after, with the object still; nothing else moves."""
+    plain, plain_ends = _pick_and_place(ExecutionTiming(max_acceleration=amax))
+    traj, ends = _pick_and_place(ExecutionTiming(max_acceleration=amax, gripper_time=0.4))
+    assert traj.duration == pytest.approx(plain.duration + 2 * 0.4)
+    dt = np.diff(traj.times)
+    assert np.all(dt > 0)
+    still = [i for i in range(len(dt)) if np.array_equal(traj.positions[i], traj.positions[i + 1])]
+    assert len(still) == 2 and np.allclose(dt[still], 0.4)
+    assert [(traj.holding[i], traj.holding[i + 1]) for i in still] == [("", "right"), ("right", "")]
+    for i in still:
+        np.testing.assert_array_equal(traj.object_poses[i], traj.object_poses[i + 1])
+    # without the repeated points, the same trajectory
+    keep = [i for i in range(len(traj.times)) if i not in {j + 1 for j in still}]
+    np.testing.assert_array_equal(traj.positions[keep], plain.positions)
+    assert traj.object_poses[-1, 0] == pytest.approx(2.0)
+    # a grasp ends the segment that brought the gripper there, a release starts the next
+    assert ends == pytest.approx([plain_ends[0] + 0.4, plain_ends[1] + 0.4, plain_ends[2] + 0.8])
+    if amax is not None:
+        assert not traj.velocities[still[0] + 1].any() and not traj.velocities[still[1] + 1].any()
+
+
+def test_gripper_time_at_a_handoff_closes_the_receiving_gripper_then_opens_the_giving_one():
+    a = np.zeros(14)
+    b = a.copy()
+    b[11] = 2.0  # right w0: 0.5 s, carrying
+    c = b.copy()
+    c[4] = 2.0  # left w0: 0.5 s, carrying
+    g = Pose.identity()
+    segments = [MotionSegment(np.array([a, b]), {"right": g}, None),
+                MotionSegment(np.array([b, c]), {"left": g}, None)]
+    traj = time_parameterize(segments, ARMS, NAMES, VMAX, lambda arm, q, grasp: Pose.of((q[4], 0, 0)),
+                             timing=ExecutionTiming(gripper_time=0.25))
+    assert traj.duration == pytest.approx(1.5)
+    i = traj.holding.index("left+right")
+    assert traj.holding[i - 1:i + 2] == ["right", "left+right", "left"]
+    assert np.diff(traj.times[i - 1:i + 2]) == pytest.approx([0.25, 0.25])
+    assert np.array_equal(traj.positions[i - 1], traj.positions[i + 1])
 
 
 def test_single_point_and_standstill():

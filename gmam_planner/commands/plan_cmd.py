@@ -42,7 +42,7 @@ def summary(res) -> dict:
                         for t in res.transitions],
         "trajectory_points": len(res.trajectory.points),
         # the execution timing; the paper's path_duration unless the cell sets
-        # planner.velocity_scaling or planner.max_acceleration
+        # planner.velocity_scaling, planner.max_acceleration or planner.gripper_time
         "trajectory_duration": (duration_seconds(res.trajectory.points[-1].time_from_start)
                                 if res.trajectory.points else 0.0),
     }
@@ -59,7 +59,7 @@ def print_summary(out: dict) -> None:
               f"path duration {s['path_duration']:.2f} s, {out['trajectory_points']} trajectory points")
         if abs(out["trajectory_duration"] - s["path_duration"]) > 5e-3:
             print(f"  trajectory timed for execution: {out['trajectory_duration']:.2f} s "
-                  f"(planner.velocity_scaling / planner.max_acceleration)")
+                  f"(planner.velocity_scaling / max_acceleration / gripper_time)")
         if s["shortcuts"]:
             print(f"  as found: {s['found_transitions']} transitions, {s['found_path_duration']:.2f} s; "
                   f"{s['shortcuts']} mode-level shortcut(s)")
