@@ -39,7 +39,8 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from .cache import atomic_write as cache_atomic_write
-from .params import ParameterError
+from .cell import MAX_JOBS
+from .params import ParameterError, check_seed
 from .path_profile import mean_stages, profile_markdown, stage_profile
 from .plan import METHODS, duration_seconds
 from .stdio import quiet_stdout
@@ -122,11 +123,12 @@ def validate(config: BenchConfig):
         raise ParameterError("--timeout", config.timeout, "must be a number of seconds") from None
     if not math.isfinite(timeout) or timeout <= 0:
         raise ParameterError("--timeout", config.timeout, "must be a finite number of seconds > 0")
+    check_seed("--seed", config.seed)
     config.methods = parse_methods(config.methods)
     if config.jobs is None:
-        config.jobs = os.cpu_count() or 1
-    if not isinstance(config.jobs, int) or config.jobs < 1:
-        raise ParameterError("--jobs", config.jobs, "must be an integer >= 1")
+        config.jobs = min(os.cpu_count() or 1, MAX_JOBS)
+    if isinstance(config.jobs, bool) or not isinstance(config.jobs, int) or not 1 <= config.jobs <= MAX_JOBS:
+        raise ParameterError("--jobs", config.jobs, f"must be an integer in [1, {MAX_JOBS}]")
     out = Path(config.out)
     if out.exists() and not out.is_dir():
         raise ParameterError("--out", str(out), "exists and is not a directory")
@@ -475,7 +477,7 @@ def run_bench(config: BenchConfig, write: bool = True) -> dict:
             warm = {"used": bool(cell.planner.warm_up), "by": "planner node (planner.warm_up)"}
         wc = Workcell(cell)
         try:
-            queries = random_queries(cell, wc, config.queries, config.seed)
+            queries = random_queries(cell, wc, config.queries, config.seed, progress=config.progress)
         finally:
             wc.close()
     if config.via_service:

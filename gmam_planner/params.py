@@ -20,6 +20,9 @@ EMPTY_LIST_HINT = (
 )
 
 
+SEED_MAX = 2 ** 32 - 1  # seeds travel as the request's uint32
+
+
 class ParameterError(ValueError):
     """A cell parameter is missing or invalid.  ``name`` is the offending parameter."""
 
@@ -88,6 +91,13 @@ def get_bool(params: Params, name: str, default: Any = _MISSING) -> bool:
     value = _get(params, name, default)
     if not isinstance(value, bool):
         raise ParameterError(name, value, "expected true or false")
+    return value
+
+
+def check_seed(name: str, value: Any) -> int:
+    """A seed in [0, SEED_MAX]: larger or negative ones would alias others modulo 2**32."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= SEED_MAX:
+        raise ParameterError(name, value, f"must be an integer in [0, {SEED_MAX}] (a uint32 seed)")
     return value
 
 

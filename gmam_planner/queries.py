@@ -9,6 +9,7 @@ distinct grasps) for all its arms.  Deterministic for a seed (numpy generator + 
 from __future__ import annotations
 
 import itertools
+import sys
 
 import numpy as np
 
@@ -46,16 +47,22 @@ def _sample(ctx, surfaces, rng: np.random.Generator) -> Pose:
                        f"after {MAX_TRIES_PER_POSE} samples")
 
 
-def random_queries(cell: Cell, workcell, count: int, seed: int) -> list[tuple[Pose, Pose]]:
-    """``count`` (start, goal) pairs, deterministic for ``seed``."""
+def random_queries(cell: Cell, workcell, count: int, seed: int,
+                   progress: bool = False) -> list[tuple[Pose, Pose]]:
+    """``count`` (start, goal) pairs, deterministic for ``seed``; with ``progress``, a bar on
+    stderr (each takes about 0.1-0.3 s of IK)."""
+    from tqdm import tqdm
     ctx = make_context(workcell, cell)
     rng = np.random.default_rng([int(seed) % (2 ** 32), 7])
     out = []
     try:
-        for _ in range(int(count)):
-            start = _sample(ctx, list(cell.start_surfaces), rng)
-            goal = _sample(ctx, list(cell.goal_surfaces), rng)
-            out.append((start, goal))
+        with tqdm(total=int(count), desc="queries", unit="query", disable=not progress,
+                  dynamic_ncols=True, file=sys.stderr) as bar:
+            for _ in range(int(count)):
+                start = _sample(ctx, list(cell.start_surfaces), rng)
+                goal = _sample(ctx, list(cell.goal_surfaces), rng)
+                out.append((start, goal))
+                bar.update()
     finally:
         workcell.set_configs(ctx.home)
     return out

@@ -232,7 +232,8 @@ def test_via_service(small, ros_env, tmp_path):
 
 @pytest.mark.parametrize("args, flag", [
     (["--queries", "0"], "--queries"), (["--timeout", "0"], "--timeout"), (["--timeout", "-1"], "--timeout"),
-    (["--methods", "gmam,astar"], "--methods"), (["--jobs", "0"], "--jobs"),
+    (["--methods", "gmam,astar"], "--methods"), (["--jobs", "0"], "--jobs"), (["--jobs", "65"], "--jobs"),
+    (["--seed", "-1"], "--seed"), (["--seed", "4294967296"], "--seed"),
     (["--via-service", "--cold"], "--cold"),
 ])
 def test_bad_arguments_exit_2(args, flag, tmp_path, capsys):

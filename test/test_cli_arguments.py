@@ -1,4 +1,4 @@
-"""`gmam plan`, `replay`, `render` and `preprocess` answer bad arguments with the argument's name
+"""`gmam plan`, `replay`, `render`, `preprocess` and `queries` answer bad arguments with the argument's name
 (before any ROS call or computation), exit status 2 and no traceback."""
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ OLD_BAG = Path(__file__).parent / "data" / "bag_2d246e0"  # joints of robots bax
 
 
 @pytest.mark.parametrize("argv,fragment", [
-    (["--params", SHELVES, *POSES, "--seed", "-3"], "parameter '--seed' = -3: must be in [0, 4294967295]"),
+    (["--params", SHELVES, *POSES, "--seed", "-3"], "parameter '--seed' = -3: must be an integer in [0, 4294967295]"),
     (["--params", SHELVES, *POSES, "--seed", "4294967296"], "parameter '--seed'"),
     (["--params", SHELVES, "--start", "1,2", "--goal", "0.47,-0.96,0.772"], "got 2"),
     (["--params", SHELVES, *POSES, "--start-arm", "left=1,2,3"], "expected 7 joint positions"),
@@ -51,7 +51,29 @@ def test_rendering_a_bag_in_another_cell_names_the_cell_file(tmp_path, capsys):
     (["render", "--params", SHELVES, "--out", "cell.png", "--width", "0"], "parameter '--width' = 0"),
     (["render", "--params", SHELVES, "--out", "cell.png", "--height", "9000"], "parameter '--height' = 9000"),
     (["preprocess", "--params", SHELVES, "--jobs", "0"], "parameter '--jobs' = 0: must be in [1, 64]"),
+    (["queries", "--params", SHELVES, "--seed", "-1"], "parameter '--seed' = -1: must be an integer in [0, 4294967295]"),
+    (["queries", "--params", SHELVES, "--count", "0"], "parameter '--count' = 0"),
 ])
 def test_bad_render_and_preprocess_arguments_are_named(capsys, argv, fragment):
     assert main(argv) == 2
     assert fragment in capsys.readouterr().err
+
+
+def test_queries_prints_the_benchmarks_queries_with_a_bar_on_stderr(capsys):
+    import json
+    from gmam_planner.cell import load_cell
+    from gmam_planner.queries import random_queries
+    from gmam_planner.workcell import Workcell
+    assert main(["queries", "--params", SHELVES, "--count", "2", "--seed", "5"]) == 0
+    out = capsys.readouterr()
+    cell = load_cell(SHELVES, require_geometry=True)
+    wc = Workcell(cell)
+    try:
+        expected = [{"start": s.as_list(), "goal": g.as_list()} for s, g in random_queries(cell, wc, 2, 5)]
+    finally:
+        wc.close()
+    assert json.loads(out.out) == json.loads(json.dumps(expected))
+    assert "2/2" in out.err
+    assert main(["queries", "--params", SHELVES, "--count", "1", "--seed", "5", "--no-progress"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out) == json.loads(json.dumps(expected[:1])) and out.err == ""

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..params import ParameterError
+from ..params import ParameterError, check_seed
 from ..plan import duration_seconds, statistics_fields, statistics_from
 
 
@@ -67,9 +67,6 @@ def print_summary(out: dict) -> None:
         print(f"  bag: {out['bag_path']}")
 
 
-UINT32_MAX = 2 ** 32 - 1
-
-
 def start_state(cell, items: list[str]) -> dict[str, float]:
     """Joint name -> position from ``--start-arm ARM=Q1,...,Q7`` items."""
     from ..cell import ARM_JOINTS
@@ -94,8 +91,7 @@ def run(args: argparse.Namespace) -> int:
     if args.start_arm and cell is None:
         raise ParameterError("--start-arm", args.start_arm, "needs --params (the cell names the arms' joints)")
     state = start_state(cell, args.start_arm) if args.start_arm else None
-    if not 0 <= args.seed <= UINT32_MAX:
-        raise ParameterError("--seed", args.seed, f"must be in [0, {UINT32_MAX}] (the request's uint32 seed)")
+    check_seed("--seed", args.seed)
     from ..ros_client import PlanClient, make_request, pose_from_values
     try:
         start = pose_from_values(_values(args.start, "--start"))

@@ -5,7 +5,7 @@ import argparse
 import json
 
 from ..cell import load_cell
-from ..params import ParameterError
+from ..params import ParameterError, check_seed
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -13,14 +13,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--count", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print a JSON list (the default output too)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
 
 
 def run(args: argparse.Namespace) -> int:
     if args.count < 1:
         raise ParameterError("--count", args.count, "must be >= 1")
+    check_seed("--seed", args.seed)
     from ..queries import random_queries
     from ..workcell import Workcell
     cell = load_cell(args.params, require_geometry=True)
-    queries = random_queries(cell, Workcell(cell), args.count, args.seed)
+    queries = random_queries(cell, Workcell(cell), args.count, args.seed, progress=not args.no_progress)
     print(json.dumps([{"start": s.as_list(), "goal": g.as_list()} for s, g in queries]))
     return 0
