@@ -71,7 +71,7 @@ PAPER_TIMEOUT = 900.0  # s
 
 # status codes of PlanManipulation.srv / planner.Status
 STATUS_NAMES = {0: "SUCCESS", 1: "INVALID_REQUEST", 2: "UNREACHABLE", 3: "TIMEOUT", 4: "NOT_READY",
-                5: "INTERNAL_ERROR"}
+                5: "INTERNAL_ERROR", 6: "MISCONFIGURED"}
 TIMEOUT_STATUS = 3
 
 ROW_FIELDS = ("query", "method", "status", "status_code", "message", "success", "timed_out", "search_time",

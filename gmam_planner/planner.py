@@ -66,6 +66,7 @@ class Status(enum.IntEnum):
     TIMEOUT = 3
     NOT_READY = 4
     INTERNAL_ERROR = 5
+    MISCONFIGURED = 6  # the planner node ignored an input made from another cell file
 
 
 @dataclass

@@ -11,7 +11,7 @@ from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.plan_conv import pose_to_msg
 
 from .geometry import Pose
-from .nodes.common import IGNORED_INPUT, PLAN_SERVICE
+from .nodes.common import PLAN_SERVICE
 
 
 
@@ -62,13 +62,12 @@ class PlanClient:
         return future.result()
 
     def call_ready(self, request: PlanManipulation.Request, timeout: float) -> PlanManipulation.Response | None:
-        """Call, retrying while the planner reports NOT_READY (still receiving artifacts), but
-        not when it ignored an input from a node of another cell file (waiting cannot help)."""
+        """Call, retrying while the planner reports NOT_READY (still receiving artifacts); any
+        other answer, MISCONFIGURED included (waiting cannot help), is returned."""
         deadline = time.monotonic() + timeout
         while True:
             res = self.call(request, max(1.0, deadline - time.monotonic()))
-            if res is None or res.status != PlanManipulation.Response.NOT_READY or time.monotonic() > deadline \
-                    or IGNORED_INPUT + "/" in res.message:
+            if res is None or res.status != PlanManipulation.Response.NOT_READY or time.monotonic() > deadline:
                 return res
             time.sleep(1.0)
 

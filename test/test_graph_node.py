@@ -65,8 +65,8 @@ def test_bad_parameters_fail_at_startup_naming_the_parameter(tmp_path, ros_env, 
 
 def test_the_planner_ignores_an_automaton_of_another_cell_and_says_so(ros_env, tmp_path):
     """graph_node started with the table file, the other two with the shelves file: the planner
-    does not serve on that automaton (every query would fail on its arms) and its NOT_READY
-    answer names the topic and what differs."""
+    does not serve on that automaton (every query would fail on its arms): it answers
+    MISCONFIGURED, naming the topic and what differs, and `gmam plan` does not retry."""
     import time
     env = dict(ros_env, ROS_DOMAIN_ID=str((int(ros_env["ROS_DOMAIN_ID"]) + 31) % 200 + 10))
     shelves = CONFIG / "shelves.yaml"
@@ -92,6 +92,6 @@ def test_the_planner_ignores_an_automaton_of_another_cell_and_says_so(ros_env, t
                 p.kill()
                 p.wait()
     planner_log = logs["planner_node"].read_text()
-    assert "FAILED (status 4): planner not ready: ignored /gmam/automaton: its G_MAM has arms a_left, a_right, " \
+    assert "FAILED (status 6): planner misconfigured: ignored /gmam/automaton: its G_MAM has arms a_left, a_right, " \
            "b_left, b_right instead of left, right" in answer, answer + planner_log[-2000:]
     assert "ignoring /gmam/automaton" in planner_log and "Traceback" not in planner_log

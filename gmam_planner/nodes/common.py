@@ -12,9 +12,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..params import ParameterError
 
 PLAN_SERVICE = "/gmam/plan_manipulation"
-# In a NOT_READY message: an input came from a node started with another cell file, which
-# waiting does not fix (clients stop retrying when they see it)
-IGNORED_INPUT = "ignored "
 
 # Published once, kept for late subscribers (like ROS 1 latched topics).
 LATCHED = QoSProfile(

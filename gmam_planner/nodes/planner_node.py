@@ -33,7 +33,7 @@ from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
 from ..workcell import BAXTER_URDF, Workcell, find_share_dir
-from .common import IGNORED_INPUT, LATCHED, PLAN_SERVICE, run_node
+from .common import LATCHED, PLAN_SERVICE, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
 
@@ -130,10 +130,15 @@ class PlannerNode(Node):
 
     def _serve(self, req: PlanManipulation.Request, res: PlanManipulation.Response) -> PlanManipulation.Response:
         if self.planner is None:
-            res.success, res.status = False, PlanManipulation.Response.NOT_READY
-            reasons = [f"waiting for {', '.join(self._missing())}"] if self._missing() else []
-            reasons += [f"{IGNORED_INPUT}{topic}: {why}" for topic, why in self._rejected.items()]
-            res.message = "planner not ready: " + "; ".join(reasons)
+            res.success = False
+            reasons = [f"ignored {topic}: {why}" for topic, why in self._rejected.items()]
+            if self._missing():
+                reasons.append(f"waiting for {', '.join(self._missing())}")
+            if self._rejected:  # waiting cannot fix this: that node must restart with our file
+                res.status, res.message = PlanManipulation.Response.MISCONFIGURED, "planner misconfigured: "
+            else:
+                res.status, res.message = PlanManipulation.Response.NOT_READY, "planner not ready: "
+            res.message += "; ".join(reasons)
             return res
         request = PlanningRequest(
             object_start=raw_pose(req.object_start), object_goal=raw_pose(req.object_goal),
