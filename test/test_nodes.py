@@ -7,6 +7,7 @@ serving), several concurrent calls, and one real query whose plan is re-checked 
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -51,9 +52,14 @@ def session(tmp_path_factory, ros_env):
     with open(log, "w") as out, Launch(bag_cell, out=out, env=ros_env) as launch:
         client = subprocess.run([sys.executable, str(ROOT / "test" / "clients" / "plan_requests.py"), str(query), str(tmp)],
                                 env=ros_env, capture_output=True, text=True, timeout=600)
+        # the README's example of a user's own client node
+        xyz_yaw = [str(v) for p in (start, goal) for v in (*p.position, 2 * math.atan2(p.orientation[2], p.orientation[3]))]
+        example = subprocess.run([sys.executable, str(ROOT / "docs" / "examples" / "plan_client.py"), *xyz_yaw],
+                                 env=ros_env, capture_output=True, text=True, timeout=300)
         alive = {n: p.poll() is None for n, p in launch.procs.items()}
     assert client.returncode == 0, client.stderr[-3000:] + log.read_text()[-3000:]
     results = json.loads(client.stdout.strip().splitlines()[-1])
+    results["example"] = {"rc": example.returncode, "out": example.stdout, "err": example.stderr}
     yield cell, wc, artifacts, start, goal, results, tmp, alive, log.read_text()
     wc.close()
 
@@ -158,3 +164,14 @@ def test_service_plans_from_the_arms_start_state(session):
     q = dict(zip(r["joint_names"], r["first_point"]))
     given = json.loads((session[6] / "query.json").read_text())["start_state"]
     assert all(abs(q[n] - v) < 1e-9 for n, v in given.items())
+
+
+def test_the_example_client_node_plans_and_prints_the_stages(session):
+    results, tmp = session[5], session[6]
+    example = results["example"]
+    assert example["rc"] == 0, example["out"] + example["err"][-3000:]
+    lines = example["out"].splitlines()
+    kinds = [line.split(" s  ")[1].split()[0] for line in lines if " s  " in line]
+    assert len(kinds) >= 2 and set(kinds) <= {"move", "transfer", "regrasp", "handoff"}
+    assert kinds[0] == kinds[-1] == "move"  # approach first, release and retreat last
+    assert "baxter/left_s0" in example["out"] and f"recorded to {tmp / 'bags'}" in example["out"]
