@@ -331,7 +331,8 @@ class _Builder:
             start_state=self.JointState(
                 header=self.header(0), name=[str(n) for n in _field(request, "start_joint_names", ()) or ()],
                 position=np.asarray(list(_field(request, "start_joint_positions", ()) or ()), dtype=np.float64),
-                velocity=self.empty, effort=self.empty))
+                velocity=self.empty, effort=self.empty),
+            start_holding=str(_field(request, "start_holding", "") or ""))
 
     def statistics(self, s: PlanStatistics):
         return self.PlanStatistics(**statistics_fields(s))
@@ -559,7 +560,8 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
             request = {"object_start": _pose_of(msg.object_start), "object_goal": _pose_of(msg.object_goal),
                        "goal_tolerance": float(msg.goal_tolerance), "method": msg.method,
                        "timeout": float(msg.timeout), "seed": int(msg.seed),
-                       "start_joint_names": [], "start_joint_positions": []}
+                       "start_joint_names": [], "start_joint_positions": [],
+                       "start_holding": str(getattr(msg, "start_holding", ""))}  # absent before it existed
             state = getattr(msg, "start_state", None)  # absent from bags recorded before it existed
             if state is not None:
                 request["start_joint_names"] = list(state.name)

@@ -49,7 +49,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .artifacts import Artifacts, Handoff
-from .automaton import STABLE, Automaton, Edge
+from .automaton import STABLE, Automaton, Edge, stable_name
 from .cell import ArmSet, Cell
 from .find_path import FindPath
 from .geometry import Pose
@@ -125,6 +125,8 @@ class Expander(FindPath):
         # long-running node the shared cache would otherwise grow with every query
         self._cart_query: dict[tuple, list[np.ndarray] | None] = {}
         self._query_qs: set[bytes] = set()
+        if query.held is not None:  # the holding arm's configuration is the request's own too
+            self._query_qs.add(np.asarray(query.held[2], dtype=float).tobytes())
         self._handoff_pose_cache: dict[tuple, Pose] = shared.setdefault("handoff_pose", {})
         self._grasp_shared: dict[tuple, list[tuple[int, np.ndarray]]] = shared.setdefault("grasp_confs", {})
         self._grasp_confs: dict[tuple, list[tuple[int, np.ndarray]]] = {}
@@ -187,6 +189,11 @@ class Expander(FindPath):
 
     def is_goal_pose(self, key: PoseKey) -> bool:
         return key in self.goal_keys
+
+    def rests(self, key: PoseKey) -> bool:
+        """Whether the object sits on a surface at ``key`` (it can be let go and grasped
+        there): every pose but the handoffs and a start held in the air."""
+        return key[0] != "handoff" and (key != START_POSE or self.query.start_rests)
 
     def grasp_in_reach(self, arm: str, pose: Pose, grasp: int) -> bool:
         """The cheap test before any IK: ``grasp`` on the object at ``pose`` within the arm's
@@ -505,7 +512,14 @@ class Expander(FindPath):
         return n
 
     def start_node(self) -> Node:
-        n = self.node(START, START_POSE, dict(self.home), {})
+        """Every arm at home, the object resting at the start (START); or, when an arm holds
+        it there (``query.held``), that arm's stable state at the start pose, as after its
+        approach and grasp."""
+        if self.query.held is None:
+            n = self.node(START, START_POSE, dict(self.home), {})
+        else:
+            arm, grasp, q = self.query.held
+            n = self.node(stable_name((arm,)), START_POSE, {**self.home, arm: np.asarray(q, float)}, {arm: grasp})
         n.cost = 0.0
         return n
 
@@ -606,7 +620,7 @@ class Expander(FindPath):
         return out
 
     def _regrasp(self, n: Node, regrasping: ArmSet, fixed: ArmSet, state_name: str) -> list[Candidate]:
-        if any(a not in n.holding for a in (*regrasping, *fixed)):
+        if any(a not in n.holding for a in (*regrasping, *fixed)) or not (fixed or self.rests(n.pose_key)):
             return []
         out = []
         for combo in self.set_grasp_options(regrasping, n.pose_key):
@@ -623,6 +637,8 @@ class Expander(FindPath):
         return out
 
     def _move(self, n: Node, U: ArmSet, V: ArmSet, to_state: str) -> list[Candidate]:
+        if not self.rests(n.pose_key):
+            return []  # U cannot let go of the object in the air
         out = []
         for combo in self.set_grasp_options(V, n.pose_key):
             targets: dict[str, object] = {a: self.home[a] for a in U if a not in V}

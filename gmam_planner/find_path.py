@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from .automaton import stable_name
 from .geometry import Pose
 from .request import away_from_home
 from .routes import shortcut as shortcut_route
@@ -186,13 +187,13 @@ class FindPath:
 
         self._fallback_on = self.fallback is not None and (
             parent.pose_key in (START_POSE, GOAL_POSE) or child.pose_key in (START_POSE, GOAL_POSE))
-        resting_parent = parent.pose_key[0] != "handoff"  # the object sits on a surface
-        resting_child = child.pose_key[0] != "handoff"
+        resting_parent = self.rests(parent.pose_key)  # the object sits on a surface
+        resting_child = self.rests(child.pose_key)
 
         try:
             # 1. release: only at a stable pose or while another arm keeps holding
             for a in release:
-                if parent.pose_key[0] == "handoff" and not any(b in holding for b in self.arms if b != a):
+                if not resting_parent and not any(b in holding for b in self.arms if b != a):
                     return self._fail()
                 del holding[a]
                 # The start (the grasp) is the current, valid state and is not re-checked;
@@ -229,10 +230,15 @@ class FindPath:
         """The motion that brings the arms from ``start`` (every arm's configuration) home, the
         object resting at the query's start: one arm at a time, the others standing still,
         each arm that can go first going first; its routes are checked at FINE_RESOLUTION
-        (the plan's first stage is not re-verified).  None when some arm cannot get home."""
-        waiting = away_from_home({a: np.asarray(start[a], dtype=float) for a in self.arms}, self.home)
+        (the plan's first stage is not re-verified).  None when some arm cannot get home.  An
+        arm holding the object (``query.held``) keeps it, and stays where it is."""
+        held = self.query.held
+        still = {} if held is None else {held[0]: self.grasp_pose[held[1]]}
+        waiting = [a for a in away_from_home({a: np.asarray(start[a], dtype=float) for a in self.arms}, self.home)
+                   if a not in still]
         # an arm within AT_HOME of home counts as there, as when no arm is away
-        current = {a: np.asarray(start[a] if a in waiting else self.home[a], dtype=float).copy() for a in self.arms}
+        current = {a: np.asarray(start[a] if a in waiting or a in still else self.home[a], dtype=float).copy()
+                   for a in self.arms}
         segments: list[MotionSegment] = []
         moved: list[str] = []
         self._fine_mode, self._fallback_on = True, self.fallback is not None
@@ -241,13 +247,13 @@ class FindPath:
                 for arm in waiting:
                     fixed = {a: current[a] for a in self.arms if a != arm}
                     wps, _ = self._single_motion(arm, current[arm], self.home[arm], fixed, self.query.start,
-                                                 {}, None, [], None, None)
+                                                 still, None, [], None, None)
                     if wps is not None:
                         break
                 else:
                     return None
                 cols = [np.concatenate([current[a] if a != arm else q for a in self.arms]) for q in wps]
-                segments.append(MotionSegment(np.array(cols), {}, self.query.start))
+                segments.append(MotionSegment(np.array(cols), dict(still), self.query.start))
                 current[arm] = self.home[arm].copy()
                 waiting.remove(arm)
                 moved.append(arm)
@@ -255,7 +261,8 @@ class FindPath:
             self._fine_mode, self._fallback_on = False, False
             self.wc.set_configs(self.home)
         cost = sum(path_duration(seg.positions, self.vmax_all) for seg in segments)
-        return Transition("move", "homing", tuple(moved), START, START, segments, cost,
+        state = START if held is None else stable_name((held[0],))
+        return Transition("move", "homing", tuple(moved), state, state, segments, cost,
                           f"{', '.join(moved)} to home from the request's start_state")
 
     def _single_motion(self, arm, q_start, q_goal, fixed, obj_pose, still, carry, contact_at, prefix, suffix):

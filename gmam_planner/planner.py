@@ -18,6 +18,10 @@ Validation, in order, each message naming the field:
   free of the static scene there;
 * ``start_state``: the arms' joint positions now (:func:`request.start_configurations`), free
   of each other, the cell and the object at its start pose;
+* ``start_holding``: "" or the arm holding the object now (cells with k = 1): its gripper at a
+  grasp of the cell's grasp family on the object at ``object_start`` (within
+  :data:`HELD_POSITION_TOLERANCE` and :data:`HELD_ANGLE_TOLERANCE`); ``object_start`` may then be
+  in the air;
 * reachability (UNREACHABLE): some k-arm set has a collision-free IK grasp at the start pose,
   and some k-arm set at the goal pose; arms away from home can get there (:meth:`Expander.homing`).
 """
@@ -54,6 +58,10 @@ REST_HEIGHT_TOLERANCE = 0.01  # m, bottom face vs (surface top + 2 mm)
 FALLBACK_SAMPLES = 500  # RRT-Connect budget where the roadmap fails at the query's poses
 REST_GAP = 0.002  # stable poses sit 2 mm above their surface
 UPRIGHT_TOLERANCE = 0.05  # rad, object z axis vs vertical
+# how far the holding arm's gripper may be from a grasp of the family on the object at
+# object_start (a pose estimate of the object in the hand is this good)
+HELD_POSITION_TOLERANCE = 0.02  # m
+HELD_ANGLE_TOLERANCE = 0.2  # rad
 
 logger = logging.getLogger(__name__)
 
@@ -179,7 +187,7 @@ class Planner:
 
     # ---- validation ----------------------------------------------------------------------
 
-    def _check_pose(self, field: str, pose) -> Pose:
+    def _check_pose(self, field: str, pose, resting: bool = True) -> Pose:
         try:
             p = np.asarray(pose.position, dtype=float).reshape(-1)
             q = np.asarray(pose.orientation, dtype=float).reshape(-1)
@@ -196,7 +204,8 @@ class Planner:
             raise RequestError(field, f"orientation is not a unit quaternion (norm {norm:.6g}, "
                                       f"tolerance {QUATERNION_TOLERANCE})")
         pose = Pose(p.copy(), q / norm)
-        self._check_resting(field, pose)
+        if resting:
+            self._check_resting(field, pose)
         return pose
 
     def resting_surface(self, pose: Pose) -> tuple[str | None, str]:
@@ -237,12 +246,43 @@ class Planner:
             what = ", ".join(sorted({b if a == "object" else a for a, b, _ in pairs})) or "the workcell"
             raise RequestError(field, f"the object at this pose on '{surface}' collides with {what}")
 
-    def _check_start_state(self, req, start: Pose) -> dict[str, np.ndarray]:
-        """Every arm's start configuration (home unless the request gives it), checked."""
+    def _start_holder(self, req) -> str:
+        holder = getattr(req, "start_holding", "") or ""
+        if not isinstance(holder, str):
+            raise RequestError("start_holding", f"expected an arm name, got {holder!r}")
+        if holder and holder not in self.cell.arms:
+            raise RequestError("start_holding", f"unknown arm {holder!r} (arms are {', '.join(self.cell.arms)})")
+        if holder and self.cell.k != 1:
+            raise RequestError("start_holding", f"only cells with k = 1 (this one carries with {self.cell.k} arms)")
+        return holder
+
+    def _held_start(self, holder: str, start: Pose, configs: dict[str, np.ndarray]) -> tuple[Pose, int, bool]:
+        """(the object's pose as ``holder``'s grasp puts it, that grasp's index, whether the
+        object rests on a surface there) for an arm holding the object at the start."""
+        grip = self.wc.fk(holder, configs[holder])
+        rel = start.inverse() * grip  # the gripper in the object's frame
+        best = min(self.artifacts.grasps, key=lambda g: (rel.distance(g.gripper_in_object),
+                                                         rel.angle(g.gripper_in_object)))
+        d, a = rel.distance(best.gripper_in_object), rel.angle(best.gripper_in_object)
+        if d > HELD_POSITION_TOLERANCE or a > HELD_ANGLE_TOLERANCE:
+            raise RequestError("start_holding", f"{holder}'s gripper (from start_state) is not at a grasp of the "
+                                                f"object at object_start: the nearest grasp of the family is "
+                                                f"{d * 1000:.0f} mm and {a:.2f} rad away (tolerance "
+                                                f"{HELD_POSITION_TOLERANCE * 1000:.0f} mm, {HELD_ANGLE_TOLERANCE} rad)")
+        pose = grip * best.gripper_in_object.inverse()
+        if not self.wc.state_valid(configs, pose, {holder: best.gripper_in_object}):
+            pairs = sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})
+            raise RequestError("start_state", "the arms or the held object are in collision there ("
+                               + ("; ".join(pairs) or "contact") + ")")
+        return pose, best.index, self.resting_surface(pose)[0] is not None
+
+    def _check_start_state(self, req, start: Pose, holder: str = "") -> dict[str, np.ndarray]:
+        """Every arm's start configuration (home unless the request gives it), checked (with an
+        arm holding the object: by :meth:`_held_start`)."""
         configs = start_configurations(self.wc, list(self.cell.arms), self.home,
                                        getattr(req, "start_joint_names", ()) or (),
                                        getattr(req, "start_joint_positions", ()) or ())
-        if away_from_home(configs, self.home) and not self.wc.state_valid(configs, start, None):
+        if not holder and away_from_home(configs, self.home) and not self.wc.state_valid(configs, start, None):
             pairs = sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})
             raise RequestError("start_state", "the arms are in collision there (" + ("; ".join(pairs) or "contact")
                                + "); they must be free of each other, the cell and the object")
@@ -293,9 +333,14 @@ class Planner:
         except (TypeError, ValueError):
             raise RequestError("seed", f"expected an integer, got {req.seed!r}")
         deadline = Deadline(timeout)
-        start = self._check_pose("object_start", req.object_start)
+        holder = self._start_holder(req)
+        start = self._check_pose("object_start", req.object_start, resting=not holder)
         goal = self._check_pose("object_goal", req.object_goal)
-        configs = self._check_start_state(req, start)
+        configs = self._check_start_state(req, start, holder)
+        held, start_rests = None, True
+        if holder:
+            start, grasp, start_rests = self._held_start(holder, start, configs)
+            held = (holder, grasp, configs[holder])
         rng = np.random.default_rng(seed % (2 ** 63))
         # online query resolution starts here: the search time includes the IK of the grasps
         # at the query's own start and goal poses (about 1 s for the shelves cell), which no
@@ -307,12 +352,14 @@ class Planner:
             graphs = {a: RRTConnect(a, *self.wc.limits(a), seed=seed, samples=self.rrt_samples) for a in self.cell.arms}
             fallback = None
         expander = OnlineExpander if method == "random_mmp_online" else Expander
-        ex = expander(self.cell, self.wc, automaton, self.artifacts, Query(start, goal, tolerance), rng, deadline,
+        query = Query(start, goal, tolerance, held=held, start_rests=start_rests)
+        ex = expander(self.cell, self.wc, automaton, self.artifacts, query, rng, deadline,
                       per_edge=self.per_edge, ik_restarts=min(4, self.cell.preprocessing.ik_restarts),
                       graphs=graphs, shared=self.shared,
                       query_ik_restarts=self.cell.preprocessing.ik_restarts, fallback=fallback,
                       prefer_goal_grasps=method == "gmam")
-        start_sets = ex.reachable_sets(START_POSE)
+        # the holding arm's set, else those that can grasp the resting object
+        start_sets = [(holder,)] if holder else ex.reachable_sets(START_POSE)
         if not start_sets:
             return PlanResult(Status.UNREACHABLE, "object_start: no k-arm set has a collision-free grasp "
                                                   "(IK over the grasp family) at the start pose")
@@ -320,10 +367,10 @@ class Planner:
         if not goal_sets:
             return PlanResult(Status.UNREACHABLE, "object_goal: no k-arm set has a collision-free grasp "
                                                   "(IK over the grasp family) at the goal pose")
-        if start.distance(goal) <= tolerance and start.angle(goal) <= ex.query.angle_tolerance:
+        if not holder and start.distance(goal) <= tolerance and start.angle(goal) <= ex.query.angle_tolerance:
             return PlanResult(Status.SUCCESS, "the object already rests at the goal",
                               self._empty_plan(start, method, configs))
-        away = away_from_home(configs, self.home)
+        away = [a for a in away_from_home(configs, self.home) if a != holder]
         if away:
             homing = ex.homing(configs)
             if homing is None:

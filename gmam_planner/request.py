@@ -29,6 +29,8 @@ class PlanningRequest:
     # the arms' joint positions now (sensor_msgs/JointState name and position); empty = home
     start_joint_names: Sequence[str] = ()
     start_joint_positions: Sequence[float] = ()
+    # the arm holding the object now ("" = none: it rests at object_start); see Planner
+    start_holding: str = ""
 
 
 class RequestError(ValueError):

@@ -31,13 +31,14 @@ def pose_from_values(values: Sequence[float]) -> Pose:
 
 def make_request(start: Pose, goal: Pose, method: str = "gmam", timeout: float = 0.0, seed: int = 0,
                  record: bool = False, goal_tolerance: float = 0.0,
-                 start_state: dict[str, float] | None = None) -> PlanManipulation.Request:
-    """``start_state``: joint name -> position of the arms now (empty: every arm at home)."""
+                 start_state: dict[str, float] | None = None, start_holding: str = "") -> PlanManipulation.Request:
+    """``start_state``: joint name -> position of the arms now (empty: every arm at home);
+    ``start_holding``: the arm holding the object now ("" = none)."""
     from sensor_msgs.msg import JointState
     state = JointState(name=list(start_state or {}), position=[float(v) for v in (start_state or {}).values()])
     return PlanManipulation.Request(object_start=pose_to_msg(start), object_goal=pose_to_msg(goal),
                                     goal_tolerance=goal_tolerance, method=method, timeout=timeout,
-                                    seed=seed, record=record, start_state=state)
+                                    seed=seed, record=record, start_state=state, start_holding=start_holding)
 
 
 class PlanClient:

@@ -44,7 +44,7 @@ from .expansion import Expander
 from .plan import ModeTransition, Plan, PlanStatistics
 from .search_types import GOAL, START, Node, SearchTimeout
 from .shortcut import shortcut_plan
-from .timing import cell_timing, paper_duration, time_segments
+from .timing import MotionSegment, cell_timing, paper_duration, time_segments
 
 SUCCESS, TIMEOUT, EXHAUSTED = "success", "timeout", "exhausted"
 
@@ -154,6 +154,12 @@ def steps_to(goal: Node) -> tuple[Node, list[tuple[Node, object]]]:
 def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> Plan:
     """The plan of ``steps`` ((node, transition) pairs from the start, see :func:`steps_to`)."""
     segments = []
+    held = expander.query.held
+    if held is not None and steps:
+        # the first point as it is: that arm holds the object (a first release keeps it so)
+        first = steps[0][1].segments[0].positions[:1]
+        segments.append(MotionSegment(first, {held[0]: expander.grasp_pose[held[1]]}, expander.query.start))
+    lead = len(segments)
     transitions: list[ModeTransition] = []
     t = 0.0
     for _, tr in steps:
@@ -173,7 +179,7 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
         # the stages take the trajectory's own times; their costs stay the search's
         ends: list[float] = []
         trajectory = time_segments(expander.wc, segments, timing=timing, segment_ends=ends)
-        i, start = 0, 0.0
+        i, start = lead, 0.0
         for tr, stage in zip((tr for _, tr in steps), transitions):
             i += len(tr.segments)
             end = ends[i - 1] if i else 0.0

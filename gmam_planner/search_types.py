@@ -72,6 +72,10 @@ class Query:
     goal: Pose
     tolerance: float = 0.05  # m
     angle_tolerance: float = ANGLE_TOLERANCE  # rad
+    # an arm holding the object at the start: (arm, grasp index, its configuration), and
+    # whether the object rests on a surface there (else it is in the air, in that hand)
+    held: tuple[str, int, np.ndarray] | None = None
+    start_rests: bool = True
 
 
 @dataclass

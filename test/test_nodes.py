@@ -175,3 +175,13 @@ def test_the_example_client_node_plans_and_prints_the_stages(session):
     assert len(kinds) >= 2 and set(kinds) <= {"move", "transfer", "regrasp", "handoff"}
     assert kinds[0] == kinds[-1] == "move"  # approach first, release and retreat last
     assert "baxter/left_s0" in example["out"] and f"recorded to {tmp / 'bags'}" in example["out"]
+
+
+def test_an_arm_holding_the_object_at_the_start_goes_on_with_it(session):
+    """start_holding through the service (from the middle of the first plan's carry), and
+    recorded in the bag's request."""
+    held = session[5]["solve_held"]
+    assert held["success"], held
+    assert held["first_holding"] == held["holder"]
+    request, _ = read_plan_bag(held["bag_path"])
+    assert request["start_holding"] == held["holder"]

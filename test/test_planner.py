@@ -50,8 +50,10 @@ def _grasp_of(wc, arm, q, object_pose: Pose) -> Pose:
     return object_pose.inverse() * wc.fk(arm, q)
 
 
-def check_plan(cell, wc, home, plan, start: Pose, goal: Pose, tolerance: float, resolution: float = 0.01):
-    """Independent re-check of a plan's trajectory; returns a list of problems."""
+def check_plan(cell, wc, home, plan, start: Pose, goal: Pose, tolerance: float, resolution: float = 0.01,
+               start_holding: str = ""):
+    """Independent re-check of a plan's trajectory; returns a list of problems.  ``home``: the
+    arms' start configurations; ``start_holding``: the arm holding the object there."""
     tr = plan.trajectory
     arms = list(cell.arms)
     dof = 7
@@ -78,8 +80,8 @@ def check_plan(cell, wc, home, plan, start: Pose, goal: Pose, tolerance: float, 
     for a in arms:
         if not np.allclose(P[0, cols[a]], home[a], atol=1e-6):
             problems.append(f"{a} does not start at home")
-    if tr.object_pose(0).distance(start) > 1e-6 or tr.holding[0] != "":
-        problems.append("does not start with the object resting at the start pose")
+    if tr.object_pose(0).distance(start) > 1e-6 or tr.holding[0] != start_holding:
+        problems.append(f"does not start with the object at the start pose, held by {start_holding!r}")
     end = tr.object_pose(len(tr.times) - 1)
     if end.distance(goal) > tolerance or tr.holding[-1] != "":
         problems.append(f"does not leave the object released at the goal ({end.distance(goal):.3f} m away)")
@@ -222,6 +224,76 @@ def test_gripper_time_adds_a_standstill_at_every_grasp_and_release(setup, gmam_r
     assert plan.transitions[-1].end_time == pytest.approx(tr.duration)
     for a, b in zip(plan.transitions[:-1], plan.transitions[1:]):
         assert a.end_time == b.start_time and a.end_time in tr.times
+
+
+def _held_at(planner, plan, where):
+    """(object pose, joint names, positions, holder) at the first trajectory point after
+    fraction ``where`` of the plan where one arm alone holds the object in the air."""
+    tr = plan.trajectory
+    i = next(i for i in range(int(where * len(tr.times)), len(tr.times))
+             if tr.holding[i] and "+" not in tr.holding[i] and planner.resting_surface(tr.object_pose(i))[0] is None)
+    return tr.object_pose(i), list(tr.joint_names), list(tr.positions[i]), tr.holding[i]
+
+
+def test_an_arm_holding_the_object_in_the_air_carries_it_on(setup, gmam_result):
+    """start_holding: the plan starts with that arm holding the object where the request's
+    start_state has it (mid-carry of an earlier plan), the other arms go home first, and it
+    ends with the object released at the goal; the same request gives the same plan."""
+    cell, wc, artifacts, planner, queries = setup
+    earlier, _ = gmam_result
+    _, goal = queries[0]
+    pose, names, positions, holder = _held_at(planner, earlier.plan, 0.3)
+    request = PlanningRequest(pose, goal, 0.0, "gmam", TIMEOUT, 5, names, positions, holder)
+    result = planner.plan(request)
+    assert result.status == Status.SUCCESS, result.message
+    plan, tr = result.plan, result.plan.trajectory
+    np.testing.assert_allclose(tr.positions[0], positions, atol=1e-12)
+    assert tr.holding[0] == holder and plan.transitions[0].from_state == holder
+    assert plan.transitions[-1].to_state == "goal"
+    start = {a: np.asarray(positions[i * 7:(i + 1) * 7]) for i, a in enumerate(cell.arms)}
+    assert not check_plan(cell, wc, start, plan, tr.object_pose(0), goal, cell.planner.goal_tolerance,
+                          start_holding=holder)
+    assert tr.object_pose(0).distance(pose) < 1e-6  # the object as that grasp holds it
+    again = planner.plan(request)
+    np.testing.assert_array_equal(again.plan.trajectory.positions, tr.positions)
+
+
+def test_an_arm_that_has_grasped_the_resting_object_goes_on_from_there(setup, gmam_result):
+    """start_holding with the object still on its surface: the plan goes on from there with no
+    approach (the arm may also let go there, the object resting)."""
+    cell, wc, artifacts, planner, queries = setup
+    earlier, _ = gmam_result
+    start, goal = queries[0]
+    tr = earlier.plan.trajectory
+    i = next(i for i in range(len(tr.times)) if tr.holding[i])  # the grasp at the start pose
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, list(tr.joint_names),
+                                          list(tr.positions[i]), tr.holding[i]))
+    assert result.status == Status.SUCCESS, result.message
+    plan = result.plan
+    assert plan.transitions[0].kind != "move" and plan.transitions[0].from_state == tr.holding[i]
+    configs = {a: tr.positions[i][j * 7:(j + 1) * 7] for j, a in enumerate(cell.arms)}
+    assert not check_plan(cell, wc, configs, plan, plan.trajectory.object_pose(0), goal,
+                          cell.planner.goal_tolerance, start_holding=tr.holding[i])
+    assert all(t.from_state != "start" for t in plan.transitions)  # no approach: the arm has it
+
+
+@pytest.mark.parametrize("holder,fragment", [
+    ("elbow", "start_holding: unknown arm 'elbow' (arms are left, right)"),
+    ("left", "start_holding: left's gripper (from start_state) is not at a grasp of the object"),
+])
+def test_a_bad_start_holding_names_the_field(setup, holder, fragment):
+    cell, wc, artifacts, planner, queries = setup
+    start, goal = queries[0]
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, 5, start_holding=holder))
+    assert result.status == Status.INVALID_REQUEST and fragment in result.message, result.message
+
+
+def test_an_object_in_the_air_needs_an_arm_holding_it(setup, gmam_result):
+    cell, wc, artifacts, planner, queries = setup
+    earlier, _ = gmam_result
+    pose, names, positions, _holder = _held_at(planner, earlier.plan, 0.3)
+    result = planner.plan(PlanningRequest(pose, queries[0][1], 0.0, "gmam", TIMEOUT, 5, names, positions))
+    assert result.status == Status.INVALID_REQUEST and result.message.startswith("object_start: "), result.message
 
 
 def _away(planner, wc, offset):

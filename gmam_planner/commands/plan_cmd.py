@@ -27,6 +27,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--start-arm", action="append", default=[], metavar="ARM=Q1,...,Q7",
                    help="an arm's joint positions now (s0 s1 e0 e1 w0 w1 w2, rad; needs --params); "
                         "repeatable; arms not given are at home")
+    p.add_argument("--holding", default="", metavar="ARM",
+                   help="the arm holding the object now (its --start-arm configuration at a grasp of the "
+                        "object at --start, which may then be in the air)")
     p.add_argument("--wait", type=float, default=120.0, help="seconds to wait for the service")
     p.add_argument("--json", action="store_true", help="print the response summary as JSON")
 
@@ -104,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"gmam plan: service {client.client.srv_name} not available after {args.wait:.0f} s")
             return 1
         request = make_request(start, goal, args.method, args.timeout, args.seed, args.record, args.tolerance,
-                               start_state=state)
+                               start_state=state, start_holding=args.holding)
         res = client.call_ready(request, args.wait + max(args.timeout, 60.0))
         if res is None:
             print("gmam plan: no response")

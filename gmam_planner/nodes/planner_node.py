@@ -143,7 +143,8 @@ class PlannerNode(Node):
         request = PlanningRequest(
             object_start=raw_pose(req.object_start), object_goal=raw_pose(req.object_goal),
             goal_tolerance=req.goal_tolerance, method=req.method or "gmam", timeout=req.timeout, seed=req.seed,
-            start_joint_names=list(req.start_state.name), start_joint_positions=list(req.start_state.position))
+            start_joint_names=list(req.start_state.name), start_joint_positions=list(req.start_state.position),
+            start_holding=req.start_holding)
         t0 = time.monotonic()
         try:
             result = self.planner.plan(request)

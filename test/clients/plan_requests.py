@@ -81,6 +81,17 @@ def main() -> int:
         if res.transitions else [],
         "first_point": list(res.trajectory.points[0].positions) if res.trajectory.points else [],
         "joint_names": list(res.trajectory.joint_names)}
+    if results["solve"]["success"]:
+        # from the middle of the first plan's carry: the arm holding the object goes on with it
+        tr = plan.trajectory
+        held = [i for i, h in enumerate(tr.holding) if h and "+" not in h]
+        i = held[len(held) // 2]
+        state = dict(zip(tr.joint_names, (float(v) for v in tr.positions[i])))
+        res = client.call_ready(make_request(tr.object_pose(i), goal, timeout=60.0, seed=3, record=True,
+                                             start_state=state, start_holding=tr.holding[i]), 200.0)
+        results["solve_held"] = {"success": res.success, "message": res.message, "holder": tr.holding[i],
+                                 "first_holding": res.holding[0] if res.holding else None,
+                                 "bag_path": res.bag_path}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}

@@ -6,3 +6,4 @@ string method
 float64 timeout
 uint32 seed
 sensor_msgs/JointState start_state
+string start_holding
