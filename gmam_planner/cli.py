@@ -17,6 +17,7 @@ COMMANDS = {
     "plan": ("plan_cmd", "call the planning service and print the plan"),
     "launch": ("launch_cmd", "start the three nodes for a cell"),
     "replay": ("replay_cmd", "republish or render a recorded solution bag"),
+    "check": ("check_cmd", "re-check a recorded plan in its cell (limits, collisions) before executing it"),
     "bench": ("bench_cmd", "reproduce the paper's evaluation (Fig. 12)"),
     "demo": ("demo_cmd", "launch the nodes, plan a query through the service, record and render it"),
 }

@@ -46,7 +46,8 @@ from .expansion import Expander
 from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
-from .request import PlanningRequest, RequestError, away_from_home, start_configurations
+from .request import (HELD_ANGLE_TOLERANCE, HELD_POSITION_TOLERANCE, PlanningRequest, RequestError,
+                      away_from_home, start_configurations)
 from .roadmap import RoadmapGraph
 from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
 from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
@@ -58,10 +59,6 @@ REST_HEIGHT_TOLERANCE = 0.01  # m, bottom face vs (surface top + 2 mm)
 FALLBACK_SAMPLES = 500  # RRT-Connect budget where the roadmap fails at the query's poses
 REST_GAP = 0.002  # stable poses sit 2 mm above their surface
 UPRIGHT_TOLERANCE = 0.05  # rad, object z axis vs vertical
-# how far the holding arm's gripper may be from a grasp of the family on the object at
-# object_start (a pose estimate of the object in the hand is this good)
-HELD_POSITION_TOLERANCE = 0.02  # m
-HELD_ANGLE_TOLERANCE = 0.2  # rad
 
 logger = logging.getLogger(__name__)
 

@@ -16,6 +16,10 @@ import numpy as np
 from .geometry import Pose
 
 AT_HOME = 1e-6  # rad: an arm this close to home in every joint is at home
+# start_holding: how far the holding arm's gripper may be from a grasp of the family on the
+# object at object_start (a pose estimate of the object in the hand is this good)
+HELD_POSITION_TOLERANCE = 0.02  # m
+HELD_ANGLE_TOLERANCE = 0.2  # rad
 
 
 @dataclass

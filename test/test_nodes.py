@@ -185,3 +185,14 @@ def test_an_arm_holding_the_object_at_the_start_goes_on_with_it(session):
     assert held["first_holding"] == held["holder"]
     request, _ = read_plan_bag(held["bag_path"])
     assert request["start_holding"] == held["holder"]
+
+
+def test_the_service_bags_pass_gmam_check(session):
+    """Both recorded plans (from home; from an arm holding the object, in the execution timing
+    with gripper waits) pass the independent check against the cell."""
+    from gmam_planner.plan_check import check_bag
+    cell, wc, *_ = session
+    results = session[5]
+    for name in ("solve", "solve_held"):
+        problems, trajectory = check_bag(results[name]["bag_path"], wc, cell.planner.goal_tolerance)
+        assert problems == [] and len(trajectory.times) > 1, (name, problems)

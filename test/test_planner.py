@@ -16,6 +16,7 @@ import pytest
 from gmam_planner.automaton import build_automaton
 from gmam_planner.cell import load_cell
 from gmam_planner.geometry import Pose
+from gmam_planner.plan_check import check_trajectory
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
@@ -46,77 +47,11 @@ def gmam_result(setup):
     return result, time.monotonic() - t0
 
 
-def _grasp_of(wc, arm, q, object_pose: Pose) -> Pose:
-    return object_pose.inverse() * wc.fk(arm, q)
-
-
 def check_plan(cell, wc, home, plan, start: Pose, goal: Pose, tolerance: float, resolution: float = 0.01,
                start_holding: str = ""):
-    """Independent re-check of a plan's trajectory; returns a list of problems.  ``home``: the
-    arms' start configurations; ``start_holding``: the arm holding the object there."""
-    tr = plan.trajectory
-    arms = list(cell.arms)
-    dof = 7
-    problems = []
-    cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
-    names = [n for a in arms for n in wc.joint_names(a)]
-    if tr.joint_names != names:
-        problems.append("joint names")
-    P = tr.positions
-    if len(P) > 1 and np.max(np.abs(np.diff(P, axis=0))) > 0.1 + 1e-9:
-        problems.append(f"step {np.max(np.abs(np.diff(P, axis=0))):.3f} rad > 0.1")
-    if np.any(np.diff(tr.times) < -1e-12):
-        problems.append("times decrease")
-    for a in arms:
-        lo, hi = wc.limits(a)
-        if np.any(P[:, cols[a]] < lo - 1e-6) or np.any(P[:, cols[a]] > hi + 1e-6):
-            problems.append(f"{a} outside its joint limits")
-        dt = np.diff(tr.times)
-        moving = dt > 0
-        v = np.abs(np.diff(P[:, cols[a]], axis=0))[moving] / dt[moving, None]
-        if v.size and np.any(v > wc.velocity_limits(a) * (1 + 1e-6)):
-            problems.append(f"{a} exceeds its velocity limits")
-    # start and end
-    for a in arms:
-        if not np.allclose(P[0, cols[a]], home[a], atol=1e-6):
-            problems.append(f"{a} does not start at home")
-    if tr.object_pose(0).distance(start) > 1e-6 or tr.holding[0] != start_holding:
-        problems.append(f"does not start with the object at the start pose, held by {start_holding!r}")
-    end = tr.object_pose(len(tr.times) - 1)
-    if end.distance(goal) > tolerance or tr.holding[-1] != "":
-        problems.append(f"does not leave the object released at the goal ({end.distance(goal):.3f} m away)")
-    # the object never moves unless held
-    for i in range(1, len(tr.times)):
-        if tr.holding[i] == "" and tr.holding[i - 1] == "":
-            if tr.object_pose(i).distance(tr.object_pose(i - 1)) > 1e-6:
-                problems.append(f"object moves while resting at point {i}")
-                break
-    # collision re-check at `resolution` between consecutive points
-    checks = 0
-    for i in range(1, len(tr.times)):
-        holders_a = [a for a in tr.holding[i - 1].split("+") if a]
-        holders_b = [a for a in tr.holding[i].split("+") if a]
-        qa, qb = P[i - 1], P[i]
-        pa, pb = tr.object_pose(i - 1), tr.object_pose(i)
-        carried = pa.distance(pb) > 1e-9 or pa.angle(pb) > 1e-9
-        holders = holders_a if holders_a == holders_b else sorted(set(holders_a) | set(holders_b))
-        grasps = {a: _grasp_of(wc, a, qa[cols[a]], pa) for a in holders}
-        n = max(1, int(math.ceil(np.max(np.abs(qb - qa)) / resolution)))
-        for s in range(1, n + 1):
-            q = qa + (qb - qa) * (s / n)
-            configs = {a: q[cols[a]] for a in arms}
-            if carried:
-                carrier = [a for a in holders_a if a in holders_b]
-                assert carrier, f"object moves at point {i} with no arm holding it throughout"
-                wc.set_configs(configs)
-                pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
-            else:
-                pose = pa
-            checks += 1
-            if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
-                problems.append(f"collision between points {i - 1} and {i}: {wc.colliding_pairs()[:3]}")
-                return problems
-    return problems
+    """The independent re-check of a plan's trajectory (:mod:`gmam_planner.plan_check`, whose
+    own tests show it catches bad trajectories); ``home``: the arms' start configurations."""
+    return check_trajectory(wc, plan.trajectory, home, start, goal, tolerance, resolution, start_holding)
 
 
 def test_gmam_solves_a_shelves_query(setup, gmam_result):

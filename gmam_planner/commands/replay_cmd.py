@@ -15,15 +15,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fps", type=int, default=10, help="frames per second of the animation")
 
 
-def _bad_bag(bag: Path, exc: Exception) -> ParameterError:
+def bad_bag(bag: Path, exc: Exception) -> ParameterError:
     # the error names the bag; the parameter error shows it already
     return ParameterError("BAG", str(bag), str(exc).removeprefix(f"{bag}: "))
 
 
-def run(args: argparse.Namespace) -> int:
-    bag = Path(args.bag)
+def require_bag(text: str) -> Path:
+    bag = Path(text)
     if not (bag / "metadata.yaml").is_file():
         raise ParameterError("BAG", str(bag), "not a rosbag2 directory (no metadata.yaml)")
+    return bag
+
+
+def run(args: argparse.Namespace) -> int:
+    bag = require_bag(args.bag)
     if args.rate <= 0:
         raise ParameterError("--rate", args.rate, "must be > 0")
     if args.fps < 1:
@@ -40,13 +45,13 @@ def run(args: argparse.Namespace) -> int:
         except CellMismatchError as exc:
             raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
         except BagError as exc:
-            raise _bad_bag(bag, exc) from None
+            raise bad_bag(bag, exc) from None
         print(f"wrote {args.render}")
         return 0
     from ..replay import replay_bag
     try:
         counts = replay_bag(bag, rate=args.rate)
     except BagError as exc:
-        raise _bad_bag(bag, exc) from None
+        raise bad_bag(bag, exc) from None
     print("replayed " + ", ".join(f"{topic}: {n}" for topic, n in sorted(counts.items())))
     return 0

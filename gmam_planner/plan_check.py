@@ -1,0 +1,151 @@
+"""An independent check of a plan's trajectory in its cell: what to run before a recorded plan
+goes to real arms (``gmam check``), and what the tests hold every plan to.
+
+It trusts nothing the planner computed but the trajectory itself (joint positions and times,
+the object's pose and the holding arms at every point) and re-checks, with the workcell:
+
+* the joint names are the cell's, consecutive points at most ``MAX_STEP`` apart, times never
+  decreasing, every joint within its limits and every interval within the URDF velocities;
+* the plan starts at the given configurations with the object at the start pose, held by the
+  given arm (or resting), and ends with every arm home and the object released within the
+  tolerance of the goal;
+* the object never moves while nobody holds it, and only with an arm that holds it across the
+  interval;
+* every interval is collision-free at ``resolution`` rad: the arms with each other and the
+  cell, the object with both, only the holding hands touching it (each with the grasp it has
+  at the interval's start).
+"""
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+
+from .geometry import Pose
+from .plan import Trajectory
+from .timing import MAX_STEP
+
+RESOLUTION = 0.01  # rad, as the planner's own verification
+
+
+def _holders(label: str) -> list[str]:
+    return [a for a in label.split("+") if a]
+
+
+def check_trajectory(workcell, trajectory: Trajectory, start_configs: Mapping[str, np.ndarray], start: Pose,
+                     goal: Pose, tolerance: float, resolution: float = RESOLUTION,
+                     start_holding: str = "", start_tolerance: float = 1e-6) -> list[str]:
+    """Every problem found, in order (empty: the trajectory is valid); collision checking
+    stops at the first colliding interval.  ``start_tolerance`` (m): how far the object's first
+    pose may be from ``start`` (an arm holding it there holds it as its grasp does)."""
+    wc, tr = workcell, trajectory
+    arms = list(wc.arms)
+    problems: list[str] = []
+    if len(tr.times) == 0:
+        return ["the trajectory has no points"]
+    dof = len(wc.joint_names(arms[0]))
+    cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
+    names = [n for a in arms for n in wc.joint_names(a)]
+    if list(tr.joint_names) != names:
+        return [f"its joints are not the cell's: {mismatch(list(tr.joint_names), names)}"]
+    P = np.asarray(tr.positions, dtype=float)
+    if len(P) > 1 and np.max(np.abs(np.diff(P, axis=0))) > MAX_STEP + 1e-9:
+        problems.append(f"a step of {np.max(np.abs(np.diff(P, axis=0))):.3f} rad between points "
+                        f"(at most {MAX_STEP})")
+    dt = np.diff(tr.times)
+    if np.any(dt < -1e-12):
+        problems.append(f"times decrease at point {int(np.argmax(dt < -1e-12)) + 1}")
+    moving = dt > 0
+    for a in arms:
+        lo, hi = wc.limits(a)
+        if np.any(P[:, cols[a]] < lo - 1e-6) or np.any(P[:, cols[a]] > hi + 1e-6):
+            problems.append(f"{a} outside its joint limits")
+        v = np.abs(np.diff(P[:, cols[a]], axis=0))[moving] / dt[moving, None]
+        if v.size and np.any(v > wc.velocity_limits(a) * (1 + 1e-6)):
+            problems.append(f"{a} exceeds its velocity limits")
+        if not np.allclose(P[0, cols[a]], start_configs[a], atol=1e-6):
+            problems.append(f"{a} does not start at its start configuration")
+        if not np.allclose(P[-1, cols[a]], wc.home(a), atol=1e-6):
+            problems.append(f"{a} does not end at home")
+    if tr.object_pose(0).distance(start) > start_tolerance or tr.holding[0] != start_holding:
+        problems.append(f"does not start with the object at the start pose, "
+                        f"{'held by ' + start_holding if start_holding else 'resting'}")
+    end = tr.object_pose(len(tr.times) - 1)
+    if end.distance(goal) > tolerance or tr.holding[-1] != "":
+        problems.append(f"does not leave the object released at the goal ({end.distance(goal):.3f} m away)")
+    for i in range(1, len(tr.times)):
+        if tr.holding[i] == "" and tr.holding[i - 1] == "" and \
+                tr.object_pose(i).distance(tr.object_pose(i - 1)) > 1e-6:
+            problems.append(f"the object moves while resting at point {i}")
+            break
+    problems += _collisions(wc, tr, arms, cols, resolution)
+    return problems
+
+
+def mismatch(got: list[str], expected: list[str]) -> str:
+    """Where two joint name lists first differ."""
+    for i, (a, b) in enumerate(zip(got, expected)):
+        if a != b:
+            return f"joint {i} is {a!r}, the cell's is {b!r}"
+    return f"{len(got)} joints, the cell has {len(expected)}"
+
+
+def check_bag(path, workcell, goal_tolerance: float, resolution: float = RESOLUTION) -> tuple[list[str], Trajectory]:
+    """:func:`check_trajectory` of a plan bag (:mod:`gmam_planner.bag`) against its own request:
+    start configurations from its ``start_state``, its start and goal poses, its
+    ``start_holding``; ``goal_tolerance`` where the request left it 0.  Raises
+    :class:`~gmam_planner.bag.BagError` for a bag it cannot read and
+    :class:`~gmam_planner.replay.CellMismatchError` when the bag's joints are not this cell's."""
+    from .bag import read_plan_bag
+    from .replay import CellMismatchError
+    from .request import HELD_POSITION_TOLERANCE, RequestError, start_configurations
+    wc = workcell
+    request, plan = read_plan_bag(path)
+    tr = plan.trajectory
+    arms = list(wc.arms)
+    names = [n for a in arms for n in wc.joint_names(a)]
+    if list(tr.joint_names) != names:
+        raise CellMismatchError(mismatch(list(tr.joint_names), names))
+    home = {a: wc.home(a) for a in arms}
+    try:
+        start = start_configurations(wc, arms, home, request["start_joint_names"], request["start_joint_positions"])
+    except RequestError as exc:
+        return [f"its request's {exc}"], tr
+    holder = request.get("start_holding", "")
+    tolerance = request["goal_tolerance"] or goal_tolerance
+    return check_trajectory(wc, tr, start, request["object_start"], request["object_goal"], tolerance, resolution,
+                            holder, HELD_POSITION_TOLERANCE if holder else 1e-6), tr
+
+
+def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: float) -> list[str]:
+    P = np.asarray(tr.positions, dtype=float)
+    try:
+        for i in range(1, len(tr.times)):
+            before, after = _holders(tr.holding[i - 1]), _holders(tr.holding[i])
+            qa, qb = P[i - 1], P[i]
+            pa, pb = tr.object_pose(i - 1), tr.object_pose(i)
+            carried = pa.distance(pb) > 1e-9 or pa.angle(pb) > 1e-9
+            holders = before if before == after else sorted(set(before) | set(after))
+            grasps = {a: pa.inverse() * wc.fk(a, qa[cols[a]]) for a in holders}
+            carrier = [a for a in before if a in after]
+            if carried and not carrier:
+                return [f"the object moves between points {i - 1} and {i} with no arm holding it throughout"]
+            n = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / resolution)))
+            for s in range(1, n + 1):
+                q = qa + (qb - qa) * (s / n)
+                configs = {a: q[cols[a]] for a in arms}
+                pose = pa
+                if carried:
+                    wc.set_configs(configs)
+                    pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
+                if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
+                    pairs = "; ".join(" with ".join(p[:2]) for p in wc.colliding_pairs()[:3])
+                    return [f"collision between points {i - 1} and {i} ({tr.times[i - 1]:.2f}-{tr.times[i]:.2f} s): "
+                            f"{pairs or 'contact'}"]
+    finally:
+        wc.set_configs({a: wc.home(a) for a in arms})
+    return []
+
+
+__all__ = ["RESOLUTION", "check_bag", "check_trajectory", "mismatch"]

@@ -1,0 +1,131 @@
+"""The independent plan check (`gmam check`): a planned trajectory passes; each way of breaking
+one is caught and named; the command reads a recorded bag and answers bad arguments by name."""
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import pytest
+
+from conftest import CONFIG
+from gmam_planner.automaton import build_automaton
+from gmam_planner.bag import write_plan_bag
+from gmam_planner.cell import load_cell
+from gmam_planner.cli import main
+from gmam_planner.geometry import Pose
+from gmam_planner.plan_check import check_trajectory
+from gmam_planner.planner import Planner, PlanningRequest, Status
+from gmam_planner.preprocess import preprocess
+from gmam_planner.queries import random_queries
+from gmam_planner.workcell import Workcell
+
+SHELVES = CONFIG / "shelves.yaml"
+
+
+@pytest.fixture(scope="module")
+def planned():
+    cell = load_cell(SHELVES, require_geometry=True)
+    artifacts, _ = preprocess(cell, progress=False)
+    wc = Workcell(cell)
+    planner = Planner(cell, wc, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h), artifacts)
+    start, goal = random_queries(cell, wc, 1, seed=3)[0]
+    result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", 40.0, 5))
+    assert result.status == Status.SUCCESS, result.message
+    yield cell, wc, result.plan, start, goal
+    wc.close()
+
+
+def _check(planned, trajectory, start=None):
+    cell, wc, plan, s, goal = planned
+    home = {a: wc.home(a) for a in cell.arms}
+    return check_trajectory(wc, trajectory, home, start or s, goal, cell.planner.goal_tolerance)
+
+
+def _copy(plan):
+    return copy.deepcopy(plan.trajectory)
+
+
+def test_a_planned_trajectory_passes(planned):
+    assert _check(planned, planned[2].trajectory) == []
+
+
+def test_the_object_moving_while_it_rests_is_caught(planned):
+    tr = _copy(planned[2])
+    assert tr.holding[:3] == ["", "", ""]  # the first arm's approach
+    tr.object_poses[1, 2] += 0.01
+    assert any("the object moves while resting at point" in p for p in _check(planned, tr))
+
+
+def test_a_joint_beyond_its_limit_is_caught(planned):
+    cell, wc, *_ = planned
+    tr = _copy(planned[2])
+    lo, _ = wc.limits(cell.arms[0])
+    tr.positions[len(tr.times) // 2, 0] = lo[0] - 0.5
+    problems = _check(planned, tr)
+    assert f"{cell.arms[0]} outside its joint limits" in problems
+    assert any(p.startswith("a step of") for p in problems)
+
+
+def test_a_trajectory_timed_too_fast_is_caught(planned):
+    tr = _copy(planned[2])
+    tr.times = tr.times * 0.5
+    assert any(p.endswith("exceeds its velocity limits") for p in _check(planned, tr))
+
+
+def test_an_object_inside_its_shelf_is_a_collision(planned):
+    tr = _copy(planned[2])
+    resting = [i for i in range(len(tr.times)) if tr.holding[i] == ""]
+    first = [i for i in resting if i < tr.holding.index(next(h for h in tr.holding if h))]
+    tr.object_poses[first, 2] -= 0.03  # the box sinks 3 cm into the board it stands on
+    start = tr.object_pose(0)
+    problems = _check(planned, tr, start)
+    assert len(problems) == 1 and problems[0].startswith("collision between points"), problems
+
+
+def test_a_plan_cut_short_does_not_end_home(planned):
+    cell, *_ = planned
+    tr = _copy(planned[2])
+    tr = dataclasses.replace(tr, times=tr.times[:-5], positions=tr.positions[:-5],
+                             object_poses=tr.object_poses[:-5], holding=tr.holding[:-5])
+    problems = _check(planned, tr)
+    assert any(p.endswith("does not end at home") for p in problems)
+
+
+def _bag(tmp_path, planned, trajectory=None, start=None):
+    cell, wc, plan, s, goal = planned
+    if trajectory is not None:
+        plan = dataclasses.replace(plan, trajectory=trajectory)
+    request = {"object_start": (start or s).as_list(), "object_goal": goal.as_list(), "seed": 5}
+    return write_plan_bag(tmp_path, "plan", request, plan)
+
+
+def test_gmam_check_passes_a_recorded_plan(tmp_path, planned, capsys):
+    bag = _bag(tmp_path, planned)
+    assert main(["check", str(bag), "--params", str(SHELVES)]) == 0
+    assert capsys.readouterr().out.startswith(f"OK: {bag}: ")
+
+
+def test_gmam_check_fails_a_recorded_plan_with_a_collision(tmp_path, planned, capsys):
+    tr = _copy(planned[2])
+    first = [i for i in range(tr.holding.index(next(h for h in tr.holding if h)))]
+    tr.object_poses[first, 2] -= 0.03
+    bag = _bag(tmp_path, planned, tr, Pose.of(tr.object_poses[0, :3], tr.object_poses[0, 3:]))
+    assert main(["check", str(bag), "--params", str(SHELVES)]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "collision between points" in out
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["--params", str(CONFIG / "table.yaml")], "parameter '--params'"),
+    (["--params", str(SHELVES), "--resolution", "0"], "parameter '--resolution' = 0.0"),
+])
+def test_gmam_check_names_bad_arguments(tmp_path, planned, capsys, argv, fragment):
+    bag = _bag(tmp_path, planned)
+    assert main(["check", str(bag), *argv]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+
+
+def test_gmam_check_names_a_folder_that_is_no_bag(tmp_path, capsys):
+    assert main(["check", str(tmp_path), "--params", str(SHELVES)]) == 2
+    assert "parameter 'BAG'" in capsys.readouterr().err
