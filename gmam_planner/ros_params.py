@@ -2,12 +2,17 @@
 
 rcl turns a YAML ``[]`` into a parameter of type NOT_SET, which rclpy cannot declare; that is
 caught here and reported with the way to write an empty list.
+
+A node reads its cell once, at start-up.  Setting one of its cell parameters later (``ros2
+param set``) is refused with the reason, unless the node lets that parameter change at run time
+(:func:`watch_cell_parameters`): then the new value is checked as the file's would be, and
+refused naming the parameter when it is invalid.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable, Iterable
 
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -38,5 +43,45 @@ def declare_cell_parameters(node: Node) -> dict[str, Any]:
         flat[name] = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
     return flat
 
+def _value(param: Parameter) -> Any:
+    value = param.value
+    return list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
+
+
+def watch_cell_parameters(node: Node, flat: dict[str, Any], dynamic: Iterable[str] = (),
+                          apply: Callable[[Cell], None] | None = None, require_geometry: bool = False) -> None:
+    """Refuse changes to the cell parameters in ``flat`` but those named in ``dynamic``, whose
+    new values must give a valid cell; ``apply`` gets that cell.  Register after declaring."""
+    dynamic = tuple(dynamic)
+
+    def on_set(params: list[Parameter]) -> SetParametersResult:
+        changed = {p.name: p for p in params if p.name in flat or p.name in dynamic}
+        fixed = [name for name in changed if name not in dynamic]
+        if fixed:
+            can = f" (run-time: {', '.join(dynamic)})" if dynamic else ""
+            return SetParametersResult(successful=False, reason=f"{', '.join(fixed)}: read from the cell file at "
+                                                                f"start-up; restart the node to change it{can}")
+        if not changed:
+            return SetParametersResult(successful=True)  # rclpy's own (use_sim_time, ...)
+        unset = [name for name, p in changed.items() if p.type_ == Parameter.Type.NOT_SET]
+        if unset:
+            return SetParametersResult(successful=False, reason=f"{', '.join(unset)}: cannot be unset; set a value")
+        new = dict(flat, **{name: _value(p) for name, p in changed.items()})
+        try:
+            cell = cell_from_params(new, require_geometry=require_geometry)
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        flat.update(new)
+        if apply is not None:
+            apply(cell)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)
+
+
 def load_node_cell(node: Node, require_geometry: bool = False) -> Cell:
-    return cell_from_params(declare_cell_parameters(node), require_geometry=require_geometry)
+    """The node's cell; later changes to its parameters are refused (read at start-up)."""
+    flat = declare_cell_parameters(node)
+    cell = cell_from_params(flat, require_geometry=require_geometry)
+    watch_cell_parameters(node, flat, require_geometry=require_geometry)
+    return cell

@@ -196,3 +196,20 @@ def test_the_service_bags_pass_gmam_check(session):
     for name in ("solve", "solve_held"):
         problems, trajectory = check_bag(results[name]["bag_path"], wc, cell.planner.goal_tolerance)
         assert problems == [] and len(trajectory.times) > 1, (name, problems)
+
+
+def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(session):
+    """`ros2 param set` on the running nodes: planner.gripper_time takes effect at the next
+    query; an invalid value, a start-up parameter of the planner and one of the preprocessing
+    node are refused with a reason naming the parameter."""
+    results = session[5]
+    params = results["params"]
+    assert params["gripper"] == {"ok": True, "reason": ""}, params
+    assert params["bad_timeout"]["ok"] is False
+    assert "parameter 'planner.timeout' = -1.0: must be > 0.0" in params["bad_timeout"]["reason"]
+    for key, name in (("fixed", "object.size"), ("preprocessing", "preprocessing.seed")):
+        assert params[key]["ok"] is False
+        assert params[key]["reason"].startswith(f"{name}: read from the cell file at start-up"), params[key]
+    after = results["after_params"]
+    assert after["success"] and after["waits"]
+    assert after["waits"] == pytest.approx([0.6] * len(after["waits"]), abs=1e-6)

@@ -20,6 +20,20 @@ from gmam_planner.nodes.common import LATCHED
 from gmam_planner.ros_client import PlanClient, make_request
 
 
+def set_parameter(node: Node, target: str, name: str, value) -> dict:
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    remote = AsyncParameterClient(node, target)
+    if not remote.wait_for_services(timeout_sec=30.0):
+        return {"ok": None, "reason": f"no parameter services of {target}"}
+    future = remote.set_parameters([Parameter(name, value=value)])
+    rclpy.spin_until_future_complete(node, future, timeout_sec=30.0)
+    if not future.done():
+        return {"ok": None, "reason": "no answer"}
+    result = future.result().results[0]
+    return {"ok": result.successful, "reason": result.reason}
+
+
 def main() -> int:
     query = json.loads(Path(sys.argv[1]).read_text())
     out_dir = Path(sys.argv[2])
@@ -92,6 +106,16 @@ def main() -> int:
         results["solve_held"] = {"success": res.success, "message": res.message, "holder": tr.holding[i],
                                  "first_holding": res.holding[0] if res.holding else None,
                                  "bag_path": res.bag_path}
+    # run-time parameters: the planner takes gripper_time at once, refuses a bad timeout and
+    # any start-up parameter; the preprocessing node refuses its own
+    results["params"] = {"gripper": set_parameter(node, "planner_node", "planner.gripper_time", 0.6),
+                         "bad_timeout": set_parameter(node, "planner_node", "planner.timeout", -1.0),
+                         "fixed": set_parameter(node, "planner_node", "object.size", [0.04, 0.04, 0.2]),
+                         "preprocessing": set_parameter(node, "preprocessing_node", "preprocessing.seed", 7)}
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
+    tr = plan_from_response(res).trajectory if res.success else None
+    results["after_params"] = {"success": res.success, "waits": [] if tr is None else [
+        float(tr.times[i] - tr.times[i - 1]) for i in range(1, len(tr.times)) if tr.holding[i] != tr.holding[i - 1]]}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}
