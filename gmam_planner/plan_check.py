@@ -140,7 +140,7 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
                     wc.set_configs(configs)
                     pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
                 if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
-                    pairs = "; ".join(" with ".join(p[:2]) for p in wc.colliding_pairs()[:3])
+                    pairs = "; ".join(f"{p[0]} with {p[1]} ({-p[2] * 1000:.1f} mm deep)" for p in wc.colliding_pairs()[:3])
                     return [f"collision between points {i - 1} and {i} ({tr.times[i - 1]:.2f}-{tr.times[i]:.2f} s): "
                             f"{pairs or 'contact'}"]
     finally:
