@@ -24,7 +24,7 @@ import numpy as np
 
 from .geometry import Pose
 from .plan import Trajectory
-from .timing import MAX_STEP
+from .timing import MAX_STEP, workcell_joint_names
 
 RESOLUTION = 0.01  # rad, as the planner's own verification
 
@@ -46,7 +46,7 @@ def check_trajectory(workcell, trajectory: Trajectory, start_configs: Mapping[st
         return ["the trajectory has no points"]
     dof = len(wc.joint_names(arms[0]))
     cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
-    names = [n for a in arms for n in wc.joint_names(a)]
+    names = workcell_joint_names(wc, arms)
     if list(tr.joint_names) != names:
         return [f"its joints are not the cell's: {mismatch(list(tr.joint_names), names)}"]
     P = np.asarray(tr.positions, dtype=float)
@@ -104,7 +104,7 @@ def check_bag(path, workcell, goal_tolerance: float, resolution: float = RESOLUT
     request, plan = read_plan_bag(path)
     tr = plan.trajectory
     arms = list(wc.arms)
-    names = [n for a in arms for n in wc.joint_names(a)]
+    names = workcell_joint_names(wc, arms)
     if list(tr.joint_names) != names:
         raise CellMismatchError(mismatch(list(tr.joint_names), names))
     home = {a: wc.home(a) for a in arms}

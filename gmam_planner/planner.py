@@ -268,9 +268,8 @@ class Planner:
                                                 f"{HELD_POSITION_TOLERANCE * 1000:.0f} mm, {HELD_ANGLE_TOLERANCE} rad)")
         pose = grip * best.gripper_in_object.inverse()
         if not self.wc.state_valid(configs, pose, {holder: best.gripper_in_object}):
-            pairs = sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})
-            raise RequestError("start_state", "the arms or the held object are in collision there ("
-                               + ("; ".join(pairs) or "contact") + ")")
+            raise RequestError("start_state", f"the arms or the held object are in collision there "
+                                              f"({self._colliding()})")
         return pose, best.index, self.resting_surface(pose)[0] is not None
 
     def _check_start_state(self, req, start: Pose, holder: str = "") -> dict[str, np.ndarray]:
@@ -280,10 +279,13 @@ class Planner:
                                        getattr(req, "start_joint_names", ()) or (),
                                        getattr(req, "start_joint_positions", ()) or ())
         if not holder and away_from_home(configs, self.home) and not self.wc.state_valid(configs, start, None):
-            pairs = sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})
-            raise RequestError("start_state", "the arms are in collision there (" + ("; ".join(pairs) or "contact")
-                               + "); they must be free of each other, the cell and the object")
+            raise RequestError("start_state", f"the arms are in collision there ({self._colliding()}); they must "
+                                              f"be free of each other, the cell and the object")
         return configs
+
+    def _colliding(self) -> str:
+        """The colliding pairs of the workcell's last checked state, for a message."""
+        return "; ".join(sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})) or "contact"
 
     @staticmethod
     def _number(field: str, value, default: float) -> float:

@@ -39,9 +39,9 @@ def declare_cell_parameters(node: Node) -> dict[str, Any]:
         if not node.has_parameter(name):
             description = CORE_PARAMETERS.get(name, "cell parameter")
             node.declare_parameter(name, param.value, ParameterDescriptor(description=description, dynamic_typing=True))
-        value = node.get_parameter(name).value
-        flat[name] = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
+        flat[name] = _value(node.get_parameter(name))
     return flat
+
 
 def _value(param: Parameter) -> Any:
     value = param.value
@@ -79,9 +79,21 @@ def watch_cell_parameters(node: Node, flat: dict[str, Any], dynamic: Iterable[st
     node.add_on_set_parameters_callback(on_set)
 
 
-def load_node_cell(node: Node, require_geometry: bool = False) -> Cell:
-    """The node's cell; later changes to its parameters are refused (read at start-up)."""
+def load_node_cell(node: Node, require_geometry: bool = False, runtime: Iterable[str] = (),
+                   apply: Callable[[Cell], None] | None = None) -> Cell:
+    """The node's cell.  Later changes to its parameters are refused (read at start-up), but
+    for the ``planner.*`` names in ``runtime``: those are declared (with the cell's value when
+    the file leaves them out, ``[0.0]`` for an absent ``max_acceleration``) and a valid change
+    goes to ``apply``."""
+    runtime = tuple(runtime)
     flat = declare_cell_parameters(node)
     cell = cell_from_params(flat, require_geometry=require_geometry)
-    watch_cell_parameters(node, flat, require_geometry=require_geometry)
+    for name in runtime:
+        if not node.has_parameter(name):
+            value = getattr(cell.planner, name.removeprefix("planner."))
+            value = [0.0] if value is None else list(value) if isinstance(value, tuple) else value
+            node.declare_parameter(name, value, ParameterDescriptor(description="cell parameter (run-time)",
+                                                                     dynamic_typing=True))
+            flat[name] = value
+    watch_cell_parameters(node, flat, runtime, apply, require_geometry=require_geometry)
     return cell

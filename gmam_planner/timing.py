@@ -130,9 +130,9 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
     single point.  ``object_from_grasp`` is needed when a segment holds the object.  With
     ``timing.max_acceleration`` the trajectory carries velocities and accelerations.  With
     ``timing.gripper_time``, the point where the holders change (a grasp or release between
-    segments; a handoff is both, the grasp first) is held that long per gripper: the gripper acts at the start of the segment with the new
-    holders, inside its time.  The end time of every segment is appended to ``segment_ends``
-    when given.
+    segments; a handoff is both, the grasp first) is held that long per gripper: a grasp's wait
+    ends the segment before (its end time moves by it), a release's starts the next one.  The
+    end time of every segment is appended to ``segment_ends`` when given.
     """
     vmax = np.asarray(vmax, dtype=float) * timing.velocity_scaling
     J = len(joint_names)

@@ -16,7 +16,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from gmam_msgs.msg import Artifacts as ArtifactsMsg
@@ -30,10 +29,9 @@ from gmam_msgs_py.plan_conv import fill_response, statistics_to_msg
 
 from ..automaton import build_automaton
 from ..bag import write_plan_bag
-from ..cell import cell_from_params
 from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
-from ..ros_params import declare_cell_parameters, watch_cell_parameters
+from ..ros_params import load_node_cell
 from ..workcell import BAXTER_URDF, Workcell, find_share_dir
 from .common import LATCHED, PLAN_SERVICE, run_node
 from .graph_node import AUTOMATON_TOPIC
@@ -59,16 +57,7 @@ RUNTIME_PARAMETERS = ("planner.timeout", "planner.goal_tolerance", "planner.bag_
 class PlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("planner_node")
-        flat = declare_cell_parameters(self)
-        self.cell = cell_from_params(flat, require_geometry=True)
-        for name in RUNTIME_PARAMETERS:  # declared with their defaults, so they can be set
-            if not self.has_parameter(name):
-                value = getattr(self.cell.planner, name.split(".")[1])
-                value = [0.0] if value is None else list(value) if isinstance(value, tuple) else value
-                self.declare_parameter(name, value, ParameterDescriptor(description="cell parameter (run-time)",
-                                                                         dynamic_typing=True))
-                flat[name] = value
-        watch_cell_parameters(self, flat, RUNTIME_PARAMETERS, self._reconfigure, require_geometry=True)
+        self.cell = load_node_cell(self, require_geometry=True, runtime=RUNTIME_PARAMETERS, apply=self._reconfigure)
         self.workcell = Workcell(self.cell)
         self.bag_dir = Path(self.cell.planner.bag_dir).expanduser()
         urdf = (find_share_dir() / BAXTER_URDF).read_text()
@@ -87,7 +76,7 @@ class PlannerNode(Node):
     def _reconfigure(self, cell) -> None:
         """New run-time settings (validated): the next queries use them."""
         changes = [f"planner.{f}: {getattr(self.cell.planner, f)!r} -> {getattr(cell.planner, f)!r}"
-                   for f in (n.split(".")[1] for n in RUNTIME_PARAMETERS)
+                   for f in (n.removeprefix("planner.") for n in RUNTIME_PARAMETERS)
                    if getattr(self.cell.planner, f) != getattr(cell.planner, f)]
         self.cell = self.workcell.cell = cell
         if self.planner is not None:
