@@ -23,6 +23,7 @@ from .automaton import stable_name
 from .geometry import Pose
 from .request import away_from_home
 from .routes import shortcut as shortcut_route
+from .samples import motion_samples
 from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, FINE_RESOLUTION, GOAL_POSE, LIFT_HEIGHT,
                            MAX_CARTESIAN_JUMP, RETREAT_DISTANCE, START, START_POSE, Candidate, Node, Transition,
                            _exact, _pkey, _qkey)
@@ -35,8 +36,12 @@ class FindPath:
 
     def _edge_checker(self, arm: str, fixed: dict[str, np.ndarray], object_pose: Pose | None,
                       still_holding: dict[str, Pose], carry: Pose | None,
-                      contact_at: list[tuple[bytes, Pose]], resolution: float | None = None):
+                      contact_at: list[tuple[bytes, Pose]], resolution: float | None = None,
+                      as_executed: bool = False):
         """edge_valid(qa, qb) for ``arm`` moving with the other arms at ``fixed``.
+
+        ``as_executed``: sample each edge where the plan check samples the executed trajectory
+        (:func:`gmam_planner.samples.motion_samples`) rather than every ``resolution`` along it.
 
         ``carry``: the moving arm's grasp when it carries the object (the object follows it);
         otherwise the object stays at ``object_pose`` held by ``still_holding`` (or resting),
@@ -44,7 +49,7 @@ class FindPath:
         """
         wc, deadline, res = self.wc, self.deadline, (self.resolution if resolution is None else resolution)
         carry_inv = carry.inverse() if carry is not None else None
-        context = (arm, res, _exact(object_pose), _exact(carry),
+        context = (arm, res, as_executed, _exact(object_pose), _exact(carry),
                    tuple((a, np.asarray(q, float).tobytes()) for a, q in sorted(fixed.items())),
                    tuple((a, _exact(g)) for a, g in sorted(still_holding.items())),
                    tuple((k, _exact(g)) for k, g in contact_at))
@@ -62,10 +67,14 @@ class FindPath:
 
         def check(qa: np.ndarray, qb: np.ndarray) -> bool:
             wc.set_configs(fixed)
-            steps = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / res - 1e-9)))
-            for i in van_der_corput_order(steps):
+            if as_executed:
+                samples = motion_samples(qa, qb, res)
+            else:
+                steps = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / res - 1e-9)))
+                samples = [qa + (qb - qa) * (i / steps) for i in range(1, steps + 1)]
+            for i in van_der_corput_order(len(samples)):
                 deadline.check()
-                q = qa + (qb - qa) * (i / steps)
+                q = samples[i - 1]
                 holding = dict(still_holding)
                 if carry is not None:
                     pose = wc.fk(arm, q) * carry_inv  # = object_pose_from_grasp(arm, q, carry)
@@ -280,7 +289,8 @@ class FindPath:
             return None, f"{prefix if head is None else suffix} IK"
         # the straight approach / retreat / lift lines move the hand close to the object and
         # to the other hands (handoffs): checked at the final plan checker's 0.01 rad
-        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=FINE_RESOLUTION)
+        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=FINE_RESOLUTION,
+                                  as_executed=True)
         for name, pieces in ((prefix, head), (suffix, tail)):
             for qa, qb in zip(pieces[:-1], pieces[1:]):
                 if not fine(qa, qb):

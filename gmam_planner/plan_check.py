@@ -13,20 +13,22 @@ the object's pose and the holding arms at every point) and re-checks, with the w
   interval;
 * every interval is collision-free at ``resolution`` rad: the arms with each other and the
   cell, the object with both, only the holding hands touching it (each with the grasp it has
-  at the interval's start).
+  at the interval's start).  At the default resolution these are the samples the planner's
+  final verification checked (:mod:`gmam_planner.samples`), so a plan that the planner
+  returned passes; a finer ``resolution`` can still find a contact thinner than 0.01 rad.
 """
 from __future__ import annotations
 
-import math
 from typing import Mapping
 
 import numpy as np
 
 from .geometry import Pose
 from .plan import Trajectory
+from .samples import interval_samples
 from .timing import MAX_STEP, workcell_joint_names
 
-RESOLUTION = 0.01  # rad, as the planner's own verification
+RESOLUTION = 0.01  # rad, as the planner's own verification (at the same points: gmam_planner.samples)
 
 
 def _holders(label: str) -> list[str]:
@@ -131,9 +133,7 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
             carrier = [a for a in before if a in after]
             if carried and not carrier:
                 return [f"the object moves between points {i - 1} and {i} with no arm holding it throughout"]
-            n = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / resolution)))
-            for s in range(1, n + 1):
-                q = qa + (qb - qa) * (s / n)
+            for q in interval_samples(qa, qb, resolution):
                 configs = {a: q[cols[a]] for a in arms}
                 pose = pa
                 if carried:
