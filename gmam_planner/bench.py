@@ -96,6 +96,7 @@ class BenchConfig:
     argv: Sequence[str] | None = None  # recorded in meta (default sys.argv)
     service_wait: float = 900.0  # s to wait for the service (preprocessing may run first)
     cold: bool = False  # no warm cache: search times include the lazy task-invariant IK
+    check: bool = False  # re-check every solved plan with gmam_planner.plan_check (after its timing)
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -124,6 +125,8 @@ def validate(config: BenchConfig):
     if not math.isfinite(timeout) or timeout <= 0:
         raise ParameterError("--timeout", config.timeout, "must be a finite number of seconds > 0")
     check_seed("--seed", config.seed)
+    if config.check and config.via_service:
+        raise ParameterError("--check", True, "re-checks plans in the bench's worker processes, not with --via-service")
     config.methods = parse_methods(config.methods)
     if config.jobs is None:
         config.jobs = min(os.cpu_count() or 1, MAX_JOBS)
@@ -191,6 +194,10 @@ def summarize(rows: list[dict], methods: Sequence[str] | None = None) -> dict:
         stages = mean_stages(common)
         if stages is not None:
             s["mean_stages"] = stages
+        checked = [r for r in mine if r.get("check_problems") is not None]
+        if checked:
+            s["checked_plans"] = len(checked)
+            s["check_failures"] = sum(bool(r["check_problems"]) for r in checked)
         if any("service_time" in r for r in mine):
             s["mean_service_overhead"] = _mean([r["service_time"] - r["search_time"] for r in common])
         out[m] = s
@@ -242,9 +249,11 @@ def _silence_stdout() -> None:
         pass
 
 
-def _worker_init(params: str, cache_dir: str | None, quiet: bool = True, warm: bool = False) -> None:
+def _worker_init(params: str, cache_dir: str | None, quiet: bool = True, warm: bool = False,
+                 check: bool = False) -> None:
     if quiet:
         _silence_stdout()
+    _WORKER["check"] = check
     try:
         _worker_setup(params, cache_dir, warm)
     except Exception as exc:  # noqa: BLE001 - reported per task as INTERNAL_ERROR rows
@@ -282,7 +291,18 @@ def _worker_solve(task: tuple) -> dict:
     if result.plan is None:
         return _row(query, method, seed, int(result.status), result.message, result.statistics, wall)
     stages = stage_profile((t.kind, t.end_time - t.start_time) for t in result.plan.transitions)
-    return _row(query, method, seed, int(result.status), result.message, result.plan.statistics, wall, stages)
+    row = _row(query, method, seed, int(result.status), result.message, result.plan.statistics, wall, stages)
+    if _WORKER.get("check") and result.plan is not None and row["success"]:
+        row["check_problems"] = _check(_WORKER["planner"], result.plan, req)
+    return row
+
+
+def _check(planner, plan, req) -> list[str]:
+    """What :func:`~gmam_planner.plan_check.check_trajectory` finds in a solved plan (outside the
+    search time)."""
+    from .plan_check import check_trajectory
+    return check_trajectory(planner.wc, plan.trajectory, planner.home, req.object_start, req.object_goal,
+                            planner.cell.planner.goal_tolerance)[:3]
 
 
 def _tasks(queries, methods, timeout, seed) -> list[tuple]:
@@ -307,7 +327,7 @@ def solve_in_process(config: BenchConfig, queries) -> list[dict]:
     # ProcessPoolExecutor (not multiprocessing.Pool): a worker that dies raises BrokenProcessPool
     # instead of hanging the bench.
     pool = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"), initializer=_worker_init,
-                               initargs=(str(config.params), config.cache_dir, True, not config.cold))
+                               initargs=(str(config.params), config.cache_dir, True, not config.cold, config.check))
     try:
         with _bar(len(tasks), config.progress, f"bench ({jobs} jobs)") as bar:
             futures = [pool.submit(_worker_solve, t) for t in tasks]
@@ -414,7 +434,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         "cell_digest": cell.digest(),
         "seed": config.seed, "queries": config.queries, "timeout": float(config.timeout),
         "methods": list(config.methods), "jobs": config.jobs if not config.via_service else 1,
-        "via_service": config.via_service,
+        "via_service": config.via_service, "checked": config.check,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
                      "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
                      "python": platform.python_version()},
@@ -569,6 +589,9 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
                       lambda s: _fmt(s.get("mean_found_path_duration"), "s")))
         extra.append(("Transitions before mode-level shortcutting",
                       lambda s: _fmt(s.get("mean_found_transitions"))))
+    if any("checked_plans" in summary[m] for m in methods):
+        extra.append(("Solved plans failing `gmam check` (0.01 rad)",
+                      lambda s: f"{s.get('check_failures', 0)} of {s.get('checked_plans', 0)}"))
     if "mean_service_overhead" in any_method:
         extra.append(("Mean service overhead (s)", lambda s: _fmt(s.get("mean_service_overhead"), "s")))
     for label, f in extra:

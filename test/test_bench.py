@@ -38,7 +38,7 @@ def small(tmp_path_factory):
     params = small_shelves(tmp)
     out = tmp / "out"
     config = BenchConfig(params=str(params), queries=2, seed=3, timeout=TIMEOUT, methods=METHODS, jobs=1,
-                         out=str(out), progress=False, argv=["gmam", "bench", "--params", str(params)])
+                         out=str(out), progress=False, argv=["gmam", "bench", "--params", str(params)], check=True)
     doc = run_bench(config)
     return params, out, doc
 
@@ -166,9 +166,30 @@ def test_summary_md_and_plots(small):
         assert f"| {label} |" in md
     assert "G_MAM search (paper, Shelves)" in md and "| Search Time(s) | " in md and "7.41s" in md
     assert "## Where the path time goes" in md and "| seconds per transition |" in md
+    assert "| Solved plans failing `gmam check` (0.01 rad) |" in md
     for png in ("search_time.png", "path_duration.png", "success_over_time.png", "path_profile.png"):
         assert (out / png).stat().st_size > 1000
         assert f"]({png})" in md
+
+
+def test_check_re_checks_every_solved_plan(small):
+    _, _, doc = small
+    assert doc["meta"]["checked"] is True
+    for r in doc["rows"]:
+        # the planner's final verification samples where the check does: every plan passes
+        assert r.get("check_problems") == ([] if r["success"] else None)
+    for m in METHODS:
+        s = doc["summary"][m]
+        assert s["checked_plans"] == s["solved"] and s["check_failures"] == 0
+
+
+def test_summary_counts_plans_that_fail_the_check():
+    rows = [row(0, "gmam", "SUCCESS", 2.0, 10, 12.0, 4, check_problems=[]),
+            row(1, "gmam", "SUCCESS", 2.0, 10, 12.0, 4, check_problems=["collision between points 3 and 4"]),
+            row(2, "gmam", "TIMEOUT", 60.0)]
+    s = summarize(rows, ["gmam"])["gmam"]
+    assert (s["checked_plans"], s["check_failures"]) == (2, 1)
+    assert "checked_plans" not in summarize(HAND, METHODS)["gmam"]  # a bench run without --check
 
 
 def test_same_seed_same_queries(small):
@@ -234,7 +255,7 @@ def test_via_service(small, ros_env, tmp_path):
     (["--queries", "0"], "--queries"), (["--timeout", "0"], "--timeout"), (["--timeout", "-1"], "--timeout"),
     (["--methods", "gmam,astar"], "--methods"), (["--jobs", "0"], "--jobs"), (["--jobs", "65"], "--jobs"),
     (["--seed", "-1"], "--seed"), (["--seed", "4294967296"], "--seed"),
-    (["--via-service", "--cold"], "--cold"),
+    (["--via-service", "--cold"], "--cold"), (["--via-service", "--check"], "--check"),
 ])
 def test_bad_arguments_exit_2(args, flag, tmp_path, capsys):
     rc = gmam_main(["bench", "--params", str(CONFIG / "shelves.yaml"), "--out", str(tmp_path / "o"), *args])

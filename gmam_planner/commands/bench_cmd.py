@@ -24,6 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cold", action="store_true",
                    help="skip the warm cache (task-invariant IK computed once, before timing, and loaded by "
                         "every worker): search times then include that work, done lazily by the first queries")
+    p.add_argument("--check", action="store_true",
+                   help="re-check every solved plan as `gmam check` does (outside the search time) and count "
+                        "those that fail, per method")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -36,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
                              "the nodes use the cell's preprocessing.cache_dir; set it in the cell file")
     config = BenchConfig(params=args.params, queries=args.queries, seed=args.seed, timeout=args.timeout,
                          methods=args.methods, jobs=args.jobs, out=args.out, via_service=args.via_service,
-                         cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold)
+                         cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold,
+                         check=args.check)
     run_bench(config)
     out = Path(args.out)
     print((out / "summary.md").read_text().split("\n## Plots")[0])
