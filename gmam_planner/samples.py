@@ -9,11 +9,14 @@ step could then pass one check and fail the other.  Neither is a continuous chec
 """
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
+from typing import Iterator
 
 import numpy as np
 
-from .timing import MAX_STEP, densify
+from .timing import MAX_STEP, piece_points
 
 
 def interval_steps(qa: np.ndarray, qb: np.ndarray, resolution: float) -> int:
@@ -27,15 +30,49 @@ def interval_samples(qa: np.ndarray, qb: np.ndarray, resolution: float) -> list[
     return [qa + (qb - qa) * (s / n) for s in range(1, n + 1)]
 
 
+class MotionSamples:
+    """The samples of a waypoint pair as the executed trajectory has them: the intervals of its
+    densified pieces, each sampled as :func:`interval_samples` does.  Indexable (0-based) and
+    computed on demand: a check that stops at its first colliding sample of a long shortcut
+    candidate should not pay for the hundreds it never looks at."""
+
+    def __init__(self, qa: np.ndarray, qb: np.ndarray, resolution: float, max_step: float = MAX_STEP):
+        qa, qb = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
+        d = qb - qa
+        if float(np.abs(d).max()) <= max_step:
+            # most edges: one piece, whose end piece_points computes as qa + d * 1.0 = qa + d;
+            # plain floats and no arrays of pieces (this runs for every fine edge check)
+            end = qa + d
+            self._starts, self._deltas = (qa,), (end - qa,)
+            self._steps = [max(1, int(math.ceil(float(np.abs(end - qa).max()) / resolution - 1e-9)))]
+        else:
+            ends = piece_points(qa, qb, max_step)
+            self._starts = np.concatenate([qa[None, :], ends[:-1]])
+            self._deltas = ends - self._starts
+            # as interval_steps, per piece (the same float operations, so the same counts)
+            self._steps = [max(1, int(math.ceil(x / resolution - 1e-9)))
+                           for x in np.abs(self._deltas).max(axis=1).tolist()]
+        self._last = list(itertools.accumulate(self._steps))  # global index + 1 of each piece's last sample
+        self._n = self._last[-1]
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i: int) -> np.ndarray:
+        if not 0 <= i < self._n:
+            raise IndexError(i)
+        k = bisect.bisect_right(self._last, i)
+        s = i + 1 - (self._last[k - 1] if k else 0)
+        return self._starts[k] + self._deltas[k] * (s / self._steps[k])
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        return (self[i] for i in range(len(self)))
+
+
 def motion_samples(qa: np.ndarray, qb: np.ndarray, resolution: float,
-                   max_step: float = MAX_STEP) -> list[np.ndarray]:
-    """The samples of a waypoint pair as the executed trajectory has it: the intervals of its
-    densified pieces, each sampled by :func:`interval_samples`."""
-    points = densify(np.stack([np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)]), max_step)
-    out: list[np.ndarray] = []
-    for a, b in zip(points[:-1], points[1:]):
-        out += interval_samples(a, b, resolution)
-    return out
+                   max_step: float = MAX_STEP) -> MotionSamples:
+    """:class:`MotionSamples` of the waypoint pair ``qa``, ``qb``."""
+    return MotionSamples(qa, qb, resolution, max_step)
 
 
-__all__ = ["interval_samples", "interval_steps", "motion_samples"]
+__all__ = ["MotionSamples", "interval_samples", "interval_steps", "motion_samples"]

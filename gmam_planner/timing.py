@@ -61,10 +61,16 @@ def densify(positions: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
         return w.copy()
     out = [w[:1]]
     for a, b in zip(w[:-1], w[1:]):
-        n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / max_step - 1e-12)))
-        t = (np.arange(1, n + 1) / n)[:, None]
-        out.append(a + (b - a) * t)
+        out.append(piece_points(a, b, max_step))
     return np.vstack(out)
+
+
+def piece_points(a: np.ndarray, b: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
+    """The points :func:`densify` puts on the straight piece from ``a`` to ``b``, ``a``
+    excluded and ``b`` last."""
+    n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / max_step - 1e-12)))
+    t = (np.arange(1, n + 1) / n)[:, None]
+    return a + (b - a) * t
 
 
 def piece_durations(positions: np.ndarray, vmax: np.ndarray) -> np.ndarray:
@@ -256,6 +262,6 @@ def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float =
                              segment_ends=segment_ends)
 
 
-__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "paper_duration", "arm_path_duration", "densify", "holder_label",
+__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "paper_duration", "arm_path_duration", "densify", "holder_label", "piece_points",
            "path_duration", "piece_durations", "time_parameterize", "time_segments",
            "workcell_joint_names", "workcell_vmax"]
