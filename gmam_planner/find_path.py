@@ -295,6 +295,12 @@ class FindPath:
             for qa, qb in zip(pieces[:-1], pieces[1:]):
                 if not fine(qa, qb):
                     return None, f"{name} collision"
+        # where the route must end is checked as a point (a zero-length edge): an edge check
+        # samples its far end only, and RRT-Connect checks its goal tree's edges from the
+        # goal outwards, so a route could end in a colliding goal (Table query 8 of seed 0,
+        # random_mmp_online: an arm released to a home that the other arm's wrist occupies)
+        if not fine(tail[0], tail[0]):
+            return None, f"{suffix or 'goal'} collision"
         mid = self._route(self.graphs[arm], head[-1], tail[0], ev, fine)
         if mid is None and self._fallback_on:
             mid = self._route(self.fallback[arm], head[-1], tail[0], ev, fine)

@@ -832,3 +832,22 @@ def test_an_edge_checked_again_in_the_same_context_is_not_checked_again(setup, m
     assert again == first and len(calls) == checked and ex.edge_memo_hits == 1
     ex._edge_checker(arm, fixed, goal, {}, None, [])(qa, qb)
     assert len(calls) > checked
+
+
+def test_a_motion_into_a_colliding_goal_is_refused_before_any_route(setup, found):
+    """The goal of every arm motion is checked as a configuration of its own: the route
+    planners check edges outwards from the trees they grow, and RRT-Connect never samples the
+    root of its goal tree (a random_mmp_online plan once released an arm into a home the other
+    arm's wrist occupied)."""
+    cell, wc, artifacts, planner, queries = setup
+    ex = found[0]
+    home = {a: wc.home(a) for a in cell.arms}
+    # the object where the left palm is at home: home is not a valid goal for the left arm
+    palm = wc.fk("left", home["left"]) * Pose.of([0.0, 0.0, -0.06])
+    assert not wc.state_valid(home, palm, None)
+    start = home["left"].copy()
+    start[0] += 0.3
+    assert wc.state_valid({"left": start, "right": home["right"]}, palm, None)
+    wps, why = ex._single_motion("left", start, home["left"], {"right": home["right"]}, palm, {}, None, [], None, None)
+    assert wps is None and why == "goal collision"
+    wc.set_configs(home)
