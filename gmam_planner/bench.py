@@ -292,7 +292,7 @@ def _worker_solve(task: tuple) -> dict:
         return _row(query, method, seed, int(result.status), result.message, result.statistics, wall)
     stages = stage_profile((t.kind, t.end_time - t.start_time) for t in result.plan.transitions)
     row = _row(query, method, seed, int(result.status), result.message, result.plan.statistics, wall, stages)
-    if _WORKER.get("check") and result.plan is not None and row["success"]:
+    if _WORKER.get("check") and row["success"]:
         row["check_problems"] = _check(_WORKER["planner"], result.plan, req)
     return row
 

@@ -23,7 +23,7 @@ from .automaton import stable_name
 from .geometry import Pose
 from .request import away_from_home
 from .routes import shortcut as shortcut_route
-from .samples import motion_samples
+from .samples import interval_steps, motion_samples
 from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, FINE_RESOLUTION, GOAL_POSE, LIFT_HEIGHT,
                            MAX_CARTESIAN_JUMP, RETREAT_DISTANCE, START, START_POSE, Candidate, Node, Transition,
                            _exact, _pkey, _qkey)
@@ -67,14 +67,16 @@ class FindPath:
 
         def check(qa: np.ndarray, qb: np.ndarray) -> bool:
             wc.set_configs(fixed)
+            # each sample computed when it is visited: most checks stop at an early one
             if as_executed:
                 samples = motion_samples(qa, qb, res)
+                steps, at = len(samples), lambda i: samples[i - 1]
             else:
-                steps = max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / res - 1e-9)))
-                samples = [qa + (qb - qa) * (i / steps) for i in range(1, steps + 1)]
-            for i in van_der_corput_order(len(samples)):
+                steps, delta = interval_steps(qa, qb, res), qb - qa
+                at = lambda i: qa + delta * (i / steps)  # noqa: E731
+            for i in van_der_corput_order(steps):
                 deadline.check()
-                q = samples[i - 1]
+                q = at(i)
                 holding = dict(still_holding)
                 if carry is not None:
                     pose = wc.fk(arm, q) * carry_inv  # = object_pose_from_grasp(arm, q, carry)

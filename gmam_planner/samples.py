@@ -21,7 +21,12 @@ from .timing import MAX_STEP, piece_points
 
 def interval_steps(qa: np.ndarray, qb: np.ndarray, resolution: float) -> int:
     """How many samples cover the straight interval from ``qa`` to ``qb`` at ``resolution``."""
-    return max(1, int(math.ceil(float(np.max(np.abs(qb - qa))) / resolution - 1e-9)))
+    return _steps(float(np.max(np.abs(qb - qa))), resolution)
+
+
+def _steps(span: float, resolution: float) -> int:
+    """Samples for a largest joint change of ``span``: at most ``resolution`` apart."""
+    return max(1, int(math.ceil(span / resolution - 1e-9)))
 
 
 def interval_samples(qa: np.ndarray, qb: np.ndarray, resolution: float) -> list[np.ndarray]:
@@ -44,14 +49,13 @@ class MotionSamples:
             # plain floats and no arrays of pieces (this runs for every fine edge check)
             end = qa + d
             self._starts, self._deltas = (qa,), (end - qa,)
-            self._steps = [max(1, int(math.ceil(float(np.abs(end - qa).max()) / resolution - 1e-9)))]
+            self._steps = [interval_steps(qa, end, resolution)]
         else:
             ends = piece_points(qa, qb, max_step)
             self._starts = np.concatenate([qa[None, :], ends[:-1]])
             self._deltas = ends - self._starts
             # as interval_steps, per piece (the same float operations, so the same counts)
-            self._steps = [max(1, int(math.ceil(x / resolution - 1e-9)))
-                           for x in np.abs(self._deltas).max(axis=1).tolist()]
+            self._steps = [_steps(x, resolution) for x in np.abs(self._deltas).max(axis=1).tolist()]
         self._last = list(itertools.accumulate(self._steps))  # global index + 1 of each piece's last sample
         self._n = self._last[-1]
 
