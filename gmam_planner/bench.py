@@ -97,6 +97,7 @@ class BenchConfig:
     service_wait: float = 900.0  # s to wait for the service (preprocessing may run first)
     cold: bool = False  # no warm cache: search times include the lazy task-invariant IK
     check: bool = False  # re-check every solved plan with gmam_planner.plan_check (after its timing)
+    check_resolution: float = 0.01  # rad, its collision-check step (plan_check.RESOLUTION)
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -127,6 +128,8 @@ def validate(config: BenchConfig):
     check_seed("--seed", config.seed)
     if config.check and config.via_service:
         raise ParameterError("--check", True, "re-checks plans in the bench's worker processes, not with --via-service")
+    from .plan_check import check_resolution
+    config.check_resolution = check_resolution("--check-resolution", config.check_resolution)
     config.methods = parse_methods(config.methods)
     if config.jobs is None:
         config.jobs = min(os.cpu_count() or 1, MAX_JOBS)
@@ -250,7 +253,8 @@ def _silence_stdout() -> None:
 
 
 def _worker_init(params: str, cache_dir: str | None, quiet: bool = True, warm: bool = False,
-                 check: bool = False) -> None:
+                 check: float | None = None) -> None:
+    """``check``: re-check solved plans at this resolution (rad), or not at all (None)."""
     if quiet:
         _silence_stdout()
     _WORKER["check"] = check
@@ -292,17 +296,17 @@ def _worker_solve(task: tuple) -> dict:
         return _row(query, method, seed, int(result.status), result.message, result.statistics, wall)
     stages = stage_profile((t.kind, t.end_time - t.start_time) for t in result.plan.transitions)
     row = _row(query, method, seed, int(result.status), result.message, result.plan.statistics, wall, stages)
-    if _WORKER.get("check") and row["success"]:
-        row["check_problems"] = _check(_WORKER["planner"], result.plan, req)
+    if _WORKER.get("check") is not None and row["success"]:
+        row["check_problems"] = _check(_WORKER["planner"], result.plan, req, _WORKER["check"])
     return row
 
 
-def _check(planner, plan, req) -> list[str]:
+def _check(planner, plan, req, resolution: float) -> list[str]:
     """What :func:`~gmam_planner.plan_check.check_trajectory` finds in a solved plan (outside the
     search time)."""
     from .plan_check import check_trajectory
     return check_trajectory(planner.wc, plan.trajectory, planner.home, req.object_start, req.object_goal,
-                            planner.cell.planner.goal_tolerance)[:3]
+                            planner.cell.planner.goal_tolerance, resolution)[:3]
 
 
 def _tasks(queries, methods, timeout, seed) -> list[tuple]:
@@ -327,7 +331,8 @@ def solve_in_process(config: BenchConfig, queries) -> list[dict]:
     # ProcessPoolExecutor (not multiprocessing.Pool): a worker that dies raises BrokenProcessPool
     # instead of hanging the bench.
     pool = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"), initializer=_worker_init,
-                               initargs=(str(config.params), config.cache_dir, True, not config.cold, config.check))
+                               initargs=(str(config.params), config.cache_dir, True, not config.cold,
+                                         config.check_resolution if config.check else None))
     try:
         with _bar(len(tasks), config.progress, f"bench ({jobs} jobs)") as bar:
             futures = [pool.submit(_worker_solve, t) for t in tasks]
@@ -435,6 +440,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         "seed": config.seed, "queries": config.queries, "timeout": float(config.timeout),
         "methods": list(config.methods), "jobs": config.jobs if not config.via_service else 1,
         "via_service": config.via_service, "checked": config.check,
+        **({"check_resolution": config.check_resolution} if config.check else {}),
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
                      "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
                      "python": platform.python_version()},
@@ -590,7 +596,8 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
         extra.append(("Transitions before mode-level shortcutting",
                       lambda s: _fmt(s.get("mean_found_transitions"))))
     if any("checked_plans" in summary[m] for m in methods):
-        extra.append(("Solved plans failing `gmam check` (0.01 rad)",
+        res = meta.get("check_resolution", 0.01)  # runs before it was recorded checked at 0.01
+        extra.append((f"Solved plans failing `gmam check` ({res:g} rad)",
                       lambda s: f"{s.get('check_failures', 0)} of {s.get('checked_plans', 0)}"))
     if "mean_service_overhead" in any_method:
         extra.append(("Mean service overhead (s)", lambda s: _fmt(s.get("mean_service_overhead"), "s")))

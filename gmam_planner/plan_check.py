@@ -29,6 +29,20 @@ from .samples import interval_samples
 from .timing import MAX_STEP, workcell_joint_names
 
 RESOLUTION = 0.01  # rad, as the planner's own verification (at the same points: gmam_planner.samples)
+RESOLUTION_RANGE = (1e-4, 0.1)  # rad; finer than 0.1 mm of hand travel gains nothing at pybullet's 0.1 mm contact
+
+
+def check_resolution(name: str, value) -> float:
+    """``value`` as a collision-check step in rad, or a ParameterError naming ``name``."""
+    from .params import ParameterError
+    lo, hi = RESOLUTION_RANGE
+    try:
+        res = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be a number of rad") from None
+    if not lo <= res <= hi:  # also refuses nan
+        raise ParameterError(name, value, f"must be in [{lo:g}, {hi:g}] rad")
+    return res
 
 
 def _holders(label: str) -> list[str]:
@@ -148,4 +162,4 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     return []
 
 
-__all__ = ["RESOLUTION", "check_bag", "check_trajectory", "mismatch"]
+__all__ = ["RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "mismatch"]

@@ -183,6 +183,27 @@ def test_check_re_checks_every_solved_plan(small):
         assert s["checked_plans"] == s["solved"] and s["check_failures"] == 0
 
 
+def test_check_resolution_reaches_the_check_and_the_summary(small, monkeypatch):
+    from gmam_planner import plan_check
+    params, _, doc = small
+    seen = []
+    real = plan_check.check_trajectory
+    monkeypatch.setattr(plan_check, "check_trajectory", lambda *a: seen.append(a[6]) or real(*a))
+    solved = next(r for r in doc["rows"] if r["success"])
+    q = doc["queries"][solved["query"]]
+    bench._WORKER.clear()
+    try:
+        bench._worker_init(str(params), None, quiet=False, warm=False, check=0.004)
+        row = bench._worker_solve((solved["query"], solved["method"], q["start"], q["goal"], TIMEOUT,
+                                   solved["plan_seed"]))
+    finally:
+        bench._WORKER.clear()
+    assert row["success"] and seen == [0.004] and isinstance(row["check_problems"], list)
+    md = bench.summary_markdown({**doc, "meta": {**doc["meta"], "check_resolution": 0.004}})
+    assert "| Solved plans failing `gmam check` (0.004 rad) |" in md
+    assert doc["meta"]["check_resolution"] == 0.01  # the default, the planner's own samples
+
+
 def test_summary_counts_plans_that_fail_the_check():
     rows = [row(0, "gmam", "SUCCESS", 2.0, 10, 12.0, 4, check_problems=[]),
             row(1, "gmam", "SUCCESS", 2.0, 10, 12.0, 4, check_problems=["collision between points 3 and 4"]),
@@ -256,6 +277,10 @@ def test_via_service(small, ros_env, tmp_path):
     (["--methods", "gmam,astar"], "--methods"), (["--jobs", "0"], "--jobs"), (["--jobs", "65"], "--jobs"),
     (["--seed", "-1"], "--seed"), (["--seed", "4294967296"], "--seed"),
     (["--via-service", "--cold"], "--cold"), (["--via-service", "--check"], "--check"),
+    (["--check-resolution", "0.002"], "--check-resolution"),  # without --check
+    (["--check", "--check-resolution", "0"], "--check-resolution"),
+    (["--check", "--check-resolution", "0.5"], "--check-resolution"),
+    (["--check", "--check-resolution", "nan"], "--check-resolution"),
 ])
 def test_bad_arguments_exit_2(args, flag, tmp_path, capsys):
     rc = gmam_main(["bench", "--params", str(CONFIG / "shelves.yaml"), "--out", str(tmp_path / "o"), *args])

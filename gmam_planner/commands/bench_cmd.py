@@ -27,6 +27,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--check", action="store_true",
                    help="re-check every solved plan as `gmam check` does (outside the search time) and count "
                         "those that fail, per method")
+    p.add_argument("--check-resolution", type=float, default=None, metavar="RAD",
+                   help="with --check: its collision-check step in rad (default 0.01, the planner's own; "
+                        "finer looks between the planner's samples)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -34,13 +37,16 @@ def run(args: argparse.Namespace) -> int:
     from ..bench import BenchConfig, run_bench
     if args.via_service and args.cold:
         raise ParameterError("--cold", True, "with --via-service the cell's planner.warm_up decides; set it there")
+    if args.check_resolution is not None and not args.check:
+        raise ParameterError("--check-resolution", args.check_resolution, "only with --check")
     if args.via_service and args.cache_dir:
         raise ParameterError("--cache-dir", args.cache_dir,
                              "the nodes use the cell's preprocessing.cache_dir; set it in the cell file")
     config = BenchConfig(params=args.params, queries=args.queries, seed=args.seed, timeout=args.timeout,
                          methods=args.methods, jobs=args.jobs, out=args.out, via_service=args.via_service,
                          cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold,
-                         check=args.check)
+                         check=args.check, **({} if args.check_resolution is None
+                                              else {"check_resolution": args.check_resolution}))
     run_bench(config)
     out = Path(args.out)
     print((out / "summary.md").read_text().split("\n## Plots")[0])

@@ -15,11 +15,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from .replay_cmd import bad_bag, require_bag
     bag = require_bag(args.bag)
-    if not 1e-4 <= args.resolution <= 0.1:
-        raise ParameterError("--resolution", args.resolution, "must be in [0.0001, 0.1] rad")
+    from ..plan_check import check_bag, check_resolution
+    args.resolution = check_resolution("--resolution", args.resolution)
     from ..bag import BagError
     from ..cell import load_cell
-    from ..plan_check import check_bag
     from ..replay import CellMismatchError
     from ..workcell import Workcell
     cell = load_cell(args.params, require_geometry=True)
