@@ -97,7 +97,7 @@ class BenchConfig:
     service_wait: float = 900.0  # s to wait for the service (preprocessing may run first)
     cold: bool = False  # no warm cache: search times include the lazy task-invariant IK
     check: bool = False  # re-check every solved plan with gmam_planner.plan_check (after its timing)
-    check_resolution: float = 0.01  # rad, its collision-check step (plan_check.RESOLUTION)
+    check_resolution: float | None = None  # rad, its collision-check step; None = the cell's planner.check_resolution
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -128,8 +128,9 @@ def validate(config: BenchConfig):
     check_seed("--seed", config.seed)
     if config.check and config.via_service:
         raise ParameterError("--check", True, "re-checks plans in the bench's worker processes, not with --via-service")
-    from .plan_check import check_resolution
-    config.check_resolution = check_resolution("--check-resolution", config.check_resolution)
+    if config.check_resolution is not None:
+        from .plan_check import check_resolution
+        config.check_resolution = check_resolution("--check-resolution", config.check_resolution)
     config.methods = parse_methods(config.methods)
     if config.jobs is None:
         config.jobs = min(os.cpu_count() or 1, MAX_JOBS)
@@ -145,6 +146,8 @@ def validate(config: BenchConfig):
         if exc.name == "params":  # the file itself: unreadable, not YAML, no ros__parameters
             raise ParameterError("--params", config.params, exc.reason) from None
         raise
+    if config.check_resolution is None:
+        config.check_resolution = cell.planner.check_resolution
     return cell
 
 

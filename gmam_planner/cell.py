@@ -21,6 +21,10 @@ ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 MAX_JOBS = 64  # preprocessing.jobs and gmam preprocess --jobs
 MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mistake
+# rad per joint, planner.check_resolution: the step every returned plan is collision-checked at
+# (gmam check's too); no coarser than the search's own 0.05, no finer than 0.1 mm of hand travel
+CHECK_RESOLUTION = 0.01
+CHECK_RESOLUTION_RANGE = (1e-4, 0.05)
 ARM_SIDES = ("left", "right")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 # Set by rclpy itself on every node; they reach the cell's dictionary when given with -p.
@@ -83,6 +87,7 @@ class PlannerParams:
     velocity_scaling: float = 1.0  # fraction of the URDF velocity limits, (0, 1]
     max_acceleration: tuple[float, ...] | None = None  # rad/s^2 per joint s0..w2; None = unlimited
     gripper_time: float = 0.0  # s the arms stand still at every grasp and release
+    check_resolution: float = CHECK_RESOLUTION  # rad, the returned plan's collision-check step
 
 
 @dataclass(frozen=True)
@@ -280,6 +285,8 @@ def _parse_planner(params: Params) -> PlannerParams:
                                    lo_open=True),
         max_acceleration=_parse_max_acceleration(params),
         gripper_time=get_float(params, "planner.gripper_time", d.gripper_time, lo=0.0, hi=MAX_GRIPPER_TIME),
+        check_resolution=get_float(params, "planner.check_resolution", d.check_resolution,
+                                   lo=CHECK_RESOLUTION_RANGE[0], hi=CHECK_RESOLUTION_RANGE[1]),
     )
 
 

@@ -75,6 +75,8 @@ class Expander(FindPath):
         self.rng, self.deadline = rng, deadline
         self.per_edge, self.resolution, self.ik_restarts, self.connect_k = per_edge, resolution, ik_restarts, connect_k
         self.max_replans = max_replans
+        # the step of the straight Cartesian lines and of the final verification (FindPath)
+        self.fine_resolution = cell.planner.check_resolution
         self.query_ik_restarts = ik_restarts if query_ik_restarts is None else query_ik_restarts
         self.arms: tuple[str, ...] = tuple(cell.arms)
         self.home = {a: np.asarray(artifacts.home.get(a, workcell.home(a)), dtype=float) for a in self.arms}

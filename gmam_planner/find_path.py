@@ -24,7 +24,7 @@ from .geometry import Pose
 from .request import away_from_home
 from .routes import shortcut as shortcut_route
 from .samples import interval_steps, motion_samples
-from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, FINE_RESOLUTION, GOAL_POSE, LIFT_HEIGHT,
+from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, GOAL_POSE, LIFT_HEIGHT,
                            MAX_CARTESIAN_JUMP, RETREAT_DISTANCE, START, START_POSE, Candidate, Node, Transition,
                            _exact, _pkey, _qkey)
 from .timing import MotionSegment, path_duration
@@ -100,7 +100,7 @@ class FindPath:
 
     def verify(self, node: Node) -> bool:
         """Re-plan ``node``'s transition from its parent with the roadmap routes also checked
-        at FINE_RESOLUTION (the final plan checker's step; the search itself checks them at
+        at ``fine_resolution`` (planner.check_resolution, the plan checker's step; the search itself checks them at
         ``resolution``, which can step over a grazing contact).  The search calls this for
         the transitions of a plan it is about to return.  On success the node's transition
         is replaced by the verified one (the same routes unless a graze forced another, then
@@ -116,7 +116,7 @@ class FindPath:
         return True
 
     def fine_transition(self, parent: Node, child: Node, like: "Candidate | Transition") -> Transition | None:
-        """Find_Path with the routes also checked at FINE_RESOLUTION (see :meth:`verify`),
+        """Find_Path with the routes also checked at ``fine_resolution`` (see :meth:`verify`),
         described like ``like`` (its kind, edge type, arms and comment) and marked verified."""
         self._fine_mode = True
         try:
@@ -240,7 +240,7 @@ class FindPath:
     def homing(self, start: dict[str, np.ndarray]) -> Transition | None:
         """The motion that brings the arms from ``start`` (every arm's configuration) home, the
         object resting at the query's start: one arm at a time, the others standing still,
-        each arm that can go first going first; its routes are checked at FINE_RESOLUTION
+        each arm that can go first going first; its routes are checked at ``fine_resolution``
         (the plan's first stage is not re-verified).  None when some arm cannot get home.  An
         arm holding the object (``query.held``) keeps it, and stays where it is."""
         held = self.query.held
@@ -290,8 +290,8 @@ class FindPath:
         if head is None or tail is None:
             return None, f"{prefix if head is None else suffix} IK"
         # the straight approach / retreat / lift lines move the hand close to the object and
-        # to the other hands (handoffs): checked at the final plan checker's 0.01 rad
-        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=FINE_RESOLUTION,
+        # to the other hands (handoffs): checked at the plan checker's step
+        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=self.fine_resolution,
                                   as_executed=True)
         for name, pieces in ((prefix, head), (suffix, tail)):
             for qa, qb in zip(pieces[:-1], pieces[1:]):
@@ -319,7 +319,7 @@ class FindPath:
         both = lambda a, b: ev(a, b) and fine(a, b)  # noqa: E731  (coarse first: cheaper rejections)
         if not all(fine(a, b) for a, b in zip(mid[:-1], mid[1:])):
             # the route found at the coarse step grazes something between its samples (the
-            # final plans are re-checked at 0.01 rad): query again with edges accepted only
+            # final plans are re-checked at the fine step): query again with edges accepted only
             # when they pass both steps
             self.fine_replans += 1
             mid = planner.path(qa, qb, both, connect_k=self.connect_k, max_replans=self.max_replans)

@@ -13,9 +13,9 @@ the object's pose and the holding arms at every point) and re-checks, with the w
   interval;
 * every interval is collision-free at ``resolution`` rad: the arms with each other and the
   cell, the object with both, only the holding hands touching it (each with the grasp it has
-  at the interval's start).  At the default resolution these are the samples the planner's
-  final verification checked (:mod:`gmam_planner.samples`), so a plan that the planner
-  returned passes; a finer ``resolution`` can still find a contact thinner than 0.01 rad.
+  at the interval's start).  At the cell's ``planner.check_resolution`` these are the samples
+  the planner's final verification checked (:mod:`gmam_planner.samples`), so a plan that the
+  planner returned passes; a finer ``resolution`` can still find a contact between them.
 """
 from __future__ import annotations
 
@@ -23,19 +23,21 @@ from typing import Mapping
 
 import numpy as np
 
+from .cell import CHECK_RESOLUTION, CHECK_RESOLUTION_RANGE
 from .geometry import Pose
 from .plan import Trajectory
 from .samples import interval_samples
 from .timing import MAX_STEP, workcell_joint_names
 
-RESOLUTION = 0.01  # rad, as the planner's own verification (at the same points: gmam_planner.samples)
-RESOLUTION_RANGE = (1e-4, 0.1)  # rad; finer than 0.1 mm of hand travel gains nothing at pybullet's 0.1 mm contact
+# rad: the default of planner.check_resolution, the step of the planner's own final verification
+# (at the same points: gmam_planner.samples)
+RESOLUTION = CHECK_RESOLUTION
 
 
 def check_resolution(name: str, value) -> float:
     """``value`` as a collision-check step in rad, or a ParameterError naming ``name``."""
     from .params import ParameterError
-    lo, hi = RESOLUTION_RANGE
+    lo, hi = CHECK_RESOLUTION_RANGE
     try:
         res = float(value)
     except (TypeError, ValueError):

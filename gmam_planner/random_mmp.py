@@ -39,7 +39,7 @@ What differs (so that the comparison isolates the search, as in the paper's eval
   instead of RRT-Connect, as G_MAM plans them.  It shows how much
   of G_MAM's advantage comes from its search rather than from its roadmaps.
 * As for G_MAM, the transitions of a path that reaches the goal are re-planned with their
-  routes checked at 0.01 rad and shortcut (:meth:`Expander.verify`) before it is returned;
+  routes checked at planner.check_resolution and shortcut (:meth:`Expander.verify`) before it is returned;
   every method's routes get the same shortcut, roadmap routes included.
 """
 from __future__ import annotations
@@ -140,7 +140,7 @@ class RandomMMP:
                 if ex.is_goal(child):
                     bad = verify_chain(ex, child)
                     if bad is not None:
-                        # the motion into ``bad`` grazes something at 0.01 rad: drop it and its
+                        # the motion into ``bad`` grazes something at the fine step: drop it and its
                         # subtree from the tree (they may be reached again later)
                         sub, stack = [], [bad]
                         while stack:

@@ -1,8 +1,8 @@
 """Post-processing of one arm's joint-space route, whichever planner found it.
 
 The routes of a returned plan (roadmap shortest paths, RRT-Connect paths) are shortcut with
-:func:`shortcut` while the plan is verified at 0.01 rad, for every method alike: a PRM*
-shortest path zig-zags between milestones as much as a sampling planner's path wanders.
+:func:`shortcut` while the plan is verified at planner.check_resolution, for every method
+alike: a PRM* shortest path zig-zags between milestones as much as a sampling planner's path wanders.
 """
 from __future__ import annotations
 

@@ -13,7 +13,6 @@ from .timing import MotionSegment
 
 START, GOAL = "start", "goal"
 RESOLUTION = 0.05  # rad, online collision checking step (per joint)
-FINE_RESOLUTION = 0.01  # rad, collision checking step along the straight Cartesian motions
 ANGLE_TOLERANCE = 0.1  # rad, orientation tolerance of the goal test
 RETREAT_DISTANCE = 0.08  # m, grasps are approached / left along the approach axis over this
 LIFT_HEIGHT = 0.05  # m, objects are lifted off / lowered onto surfaces vertically over this
@@ -90,7 +89,7 @@ class Transition:
     segments: list[MotionSegment]
     cost: float  # seconds
     comment: str = ""
-    verified: bool = False  # re-checked at FINE_RESOLUTION (Expander.verify)
+    verified: bool = False  # re-checked at planner.check_resolution (Expander.verify)
 
 
 @dataclass(eq=False)
@@ -143,6 +142,6 @@ def _exact(p: Pose | None) -> bytes:
     return b"" if p is None else np.concatenate([p.position, p.orientation]).astype(float).tobytes()
 
 
-__all__ = ["ANGLE_TOLERANCE", "BoundedCache", "Candidate", "Deadline", "FINE_RESOLUTION", "GOAL", "GOAL_POSE",
+__all__ = ["ANGLE_TOLERANCE", "BoundedCache", "Candidate", "Deadline", "GOAL", "GOAL_POSE",
            "MOTION_CACHE_ENTRIES", "Node", "PoseKey", "Query", "RESOLUTION", "START", "START_POSE", "SearchTimeout",
            "Transition"]

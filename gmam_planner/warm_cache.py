@@ -56,12 +56,13 @@ _POSE_KINDS = {"stable": 2, "handoff": 4}  # task-invariant pose keys and their 
 
 
 def settings() -> dict[str, Any]:
-    """The module constants the stored results depend on (checked on load)."""
+    """The module constants the stored results depend on (checked on load).  Not the
+    collision-check step (planner.check_resolution): the stored results check points only."""
     from . import search_types as ex
     from .primitives import ARM_REACH
     return {"retreat_distance": ex.RETREAT_DISTANCE, "lift_height": ex.LIFT_HEIGHT,
             "extract_distance": ex.EXTRACT_DISTANCE, "cartesian_step": ex.CARTESIAN_STEP,
-            "max_cartesian_jump": ex.MAX_CARTESIAN_JUMP, "fine_resolution": ex.FINE_RESOLUTION,
+            "max_cartesian_jump": ex.MAX_CARTESIAN_JUMP,
             "arm_reach": ARM_REACH, "warm_cache_format": WARM_CACHE_FORMAT}
 
 

@@ -172,7 +172,17 @@ def test_gripper_time_is_a_runtime_setting_off_by_default(tmp_path):
     assert cell.planner.gripper_time == 0.6 and cell.digest() == shipped.digest()
 
 
+def test_check_resolution_is_the_plan_checkers_step_and_no_preprocessing_setting(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.check_resolution == 0.01
+    cell = load_cell(_shelves_with(tmp_path, check_resolution=0.002), require_geometry=True)
+    assert cell.planner.check_resolution == 0.002 and cell.digest() == shipped.digest()
+
+
 @pytest.mark.parametrize("name,value,fragment", [
+    ("check_resolution", 0.0, "must be >= 0.0001"),
+    ("check_resolution", 0.1, "must be <= 0.05"),  # coarser than the search's own step
+    ("check_resolution", "fine", "expected a number"),
     ("max_acceleration", [1.0, 2.0], "expected 1 value or 7"),
     ("max_acceleration", [4.0, -1.0, 4.0, 4.0, 4.0, 4.0, 4.0], "must be > 0"),
     ("max_acceleration", "fast", "list of numbers"),
@@ -182,7 +192,7 @@ def test_gripper_time_is_a_runtime_setting_off_by_default(tmp_path):
     ("gripper_time", 30.0, "must be <= 10.0"),
     ("gripper_time", "slow", "expected a number"),
 ])
-def test_bad_execution_timing_names_the_parameter(tmp_path, name, value, fragment):
+def test_bad_planner_settings_name_the_parameter(tmp_path, name, value, fragment):
     with pytest.raises(ParameterError) as info:
         load_cell(_shelves_with(tmp_path, **{name: value}), require_geometry=True)
     assert info.value.name == f"planner.{name}" and fragment in str(info.value)

@@ -102,7 +102,21 @@ def _bag(tmp_path, planned, trajectory=None, start=None):
 def test_gmam_check_passes_a_recorded_plan(tmp_path, planned, capsys):
     bag = _bag(tmp_path, planned)
     assert main(["check", str(bag), "--params", str(SHELVES)]) == 0
-    assert capsys.readouterr().out.startswith(f"OK: {bag}: ")
+    out = capsys.readouterr().out
+    assert out.startswith(f"OK: {bag}: ") and "collision-free at 0.01 rad" in out
+
+
+def test_gmam_check_steps_at_the_cells_check_resolution_unless_told(tmp_path, planned, capsys):
+    import yaml
+    doc = yaml.safe_load(SHELVES.read_text())
+    doc["/**"]["ros__parameters"]["planner"]["check_resolution"] = 0.005
+    fine = tmp_path / "shelves_fine.yaml"
+    fine.write_text(yaml.safe_dump(doc))
+    bag = _bag(tmp_path, planned)
+    main(["check", str(bag), "--params", str(fine)])
+    assert "collision-free at 0.005 rad" in capsys.readouterr().out
+    main(["check", str(bag), "--params", str(fine), "--resolution", "0.02"])
+    assert "collision-free at 0.02 rad" in capsys.readouterr().out
 
 
 def test_gmam_check_fails_a_recorded_plan_with_a_collision(tmp_path, planned, capsys):

@@ -2,7 +2,7 @@
 
 Preprocessing is loaded from (or written to) the artifact cache once per module.  Plans are
 re-checked here independently of the planner: continuity, joint limits, collision-free at
-0.01 rad with the real workcell, start and end states.
+0.01 rad (the cell's planner.check_resolution) with the real workcell, start and end states.
 """
 from __future__ import annotations
 
@@ -132,6 +132,24 @@ def test_acceleration_limited_timing_times_the_same_plan_for_a_real_arm(setup, g
     assert plan.transitions[0].start_time == 0.0 and plan.transitions[-1].end_time == tr.duration
     for a, b in zip(plan.transitions[:-1], plan.transitions[1:]):
         assert a.end_time == b.start_time and a.end_time in tr.times
+
+
+def test_plans_are_collision_free_at_the_cells_check_resolution(setup):
+    """planner.check_resolution is the step the returned plan is verified at. Query 15 of the
+    shelves bench (seed 0) is solved at the default 0.01 rad with a finger grazing the object
+    0.4 mm deep between two of those samples; verified at 0.002 rad, its plan is clear there."""
+    import dataclasses
+    from gmam_planner.bench import plan_seed
+    cell, wc, artifacts, planner, _ = setup
+    start, goal = random_queries(cell, wc, 16, seed=0)[15]
+    request = PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, plan_seed(0, 15))
+    fine_cell = dataclasses.replace(cell, planner=dataclasses.replace(cell.planner, check_resolution=0.002))
+    plans = {res: p.plan(request).plan for res, p in (
+        (0.01, planner), (0.002, Planner(fine_cell, wc, planner.automaton, artifacts)))}
+    tol = cell.planner.goal_tolerance
+    assert not check_plan(cell, wc, planner.home, plans[0.01], start, goal, tol)
+    assert "with object" in " ".join(check_plan(cell, wc, planner.home, plans[0.01], start, goal, tol, 0.002))
+    assert not check_plan(cell, wc, planner.home, plans[0.002], start, goal, tol, 0.002)
 
 
 def test_gripper_time_adds_a_standstill_at_every_grasp_and_release(setup, gmam_result, monkeypatch):

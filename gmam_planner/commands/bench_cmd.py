@@ -28,8 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="re-check every solved plan as `gmam check` does (outside the search time) and count "
                         "those that fail, per method")
     p.add_argument("--check-resolution", type=float, default=None, metavar="RAD",
-                   help="with --check: its collision-check step in rad (default 0.01, the planner's own; "
-                        "finer looks between the planner's samples)")
+                   help="with --check: its collision-check step in rad (default the cell's "
+                        "planner.check_resolution, where the planner verified its plans; finer looks between "
+                        "those samples)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -45,8 +46,7 @@ def run(args: argparse.Namespace) -> int:
     config = BenchConfig(params=args.params, queries=args.queries, seed=args.seed, timeout=args.timeout,
                          methods=args.methods, jobs=args.jobs, out=args.out, via_service=args.via_service,
                          cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold,
-                         check=args.check, **({} if args.check_resolution is None
-                                              else {"check_resolution": args.check_resolution}))
+                         check=args.check, check_resolution=args.check_resolution)
     run_bench(config)
     out = Path(args.out)
     print((out / "summary.md").read_text().split("\n## Plots")[0])

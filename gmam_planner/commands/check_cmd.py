@@ -9,19 +9,24 @@ from ..params import ParameterError
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("bag", metavar="BAG", help="a rosbag2 directory written by the planner")
     p.add_argument("--params", required=True, metavar="FILE", help="the cell parameters file it is to run in")
-    p.add_argument("--resolution", type=float, default=0.01, help="collision-check step in rad (default 0.01)")
+    p.add_argument("--resolution", type=float, default=None, metavar="RAD",
+                   help="collision-check step in rad (default the cell's planner.check_resolution, where the "
+                        "planner verified the plan)")
 
 
 def run(args: argparse.Namespace) -> int:
     from .replay_cmd import bad_bag, require_bag
     bag = require_bag(args.bag)
     from ..plan_check import check_bag, check_resolution
-    args.resolution = check_resolution("--resolution", args.resolution)
+    if args.resolution is not None:
+        args.resolution = check_resolution("--resolution", args.resolution)
     from ..bag import BagError
     from ..cell import load_cell
     from ..replay import CellMismatchError
     from ..workcell import Workcell
     cell = load_cell(args.params, require_geometry=True)
+    if args.resolution is None:
+        args.resolution = cell.planner.check_resolution
     wc = Workcell(cell)
     try:
         problems, tr = check_bag(bag, wc, cell.planner.goal_tolerance, args.resolution)
