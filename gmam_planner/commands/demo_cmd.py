@@ -1,8 +1,8 @@
 """gmam demo: the main job end to end on one cell.
 
 Launches the three nodes, calls the planning service from a separate client process for a
-shelf-to-bin query, prints the transitions and statistics, records the bag, renders a GIF of
-the solution, and stops everything.
+shelf-to-bin query, prints the transitions and statistics, records the bag, re-checks it as
+``gmam check`` does, renders a GIF of the solution, and stops everything.
 """
 from __future__ import annotations
 
@@ -49,6 +49,12 @@ def run(args: argparse.Namespace) -> int:
     from .plan_cmd import print_summary
     print_summary(result)
     if not result["success"]:
+        return 1
+    # what to run before a recorded plan goes to real arms
+    check = subprocess.run(gmam + ["check", result["bag_path"], "--params", args.params],
+                           capture_output=True, text=True)
+    print("demo: gmam check: " + (check.stdout.strip() or check.stderr.strip()[-2000:]))
+    if check.returncode != 0:
         return 1
     gif = out / f"{cell.name}_demo.gif"
     render = subprocess.run(gmam + ["replay", result["bag_path"], "--params", args.params, "--render", str(gif), "--fps", "5"],
