@@ -24,7 +24,7 @@ from .geometry import Pose
 from .request import away_from_home
 from .routes import shortcut as shortcut_route
 from .samples import interval_steps, motion_samples
-from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, GOAL_POSE, LIFT_HEIGHT,
+from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, GOAL_POSE, LIFT_HEIGHT, LINE_RESOLUTION,
                            MAX_CARTESIAN_JUMP, RETREAT_DISTANCE, START, START_POSE, Candidate, Node, Transition,
                            _exact, _pkey, _qkey)
 from .timing import MotionSegment, path_duration
@@ -290,9 +290,10 @@ class FindPath:
         if head is None or tail is None:
             return None, f"{prefix if head is None else suffix} IK"
         # the straight approach / retreat / lift lines move the hand close to the object and
-        # to the other hands (handoffs): checked at the plan checker's step
-        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=self.fine_resolution,
-                                  as_executed=True)
+        # to the other hands (handoffs): checked finely, at the plan checker's step when
+        # verifying (a finer planner.check_resolution then costs the search little)
+        step = self.fine_resolution if self._fine_mode else max(LINE_RESOLUTION, self.fine_resolution)
+        fine = self._edge_checker(arm, fixed, obj_pose, still, carry, contact_at, resolution=step, as_executed=True)
         for name, pieces in ((prefix, head), (suffix, tail)):
             for qa, qb in zip(pieces[:-1], pieces[1:]):
                 if not fine(qa, qb):

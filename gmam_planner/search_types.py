@@ -13,6 +13,9 @@ from .timing import MotionSegment
 
 START, GOAL = "start", "goal"
 RESOLUTION = 0.05  # rad, online collision checking step (per joint)
+# rad, the search's step along the straight Cartesian lines (hands close to the object); the
+# returned plan's lines are checked again at planner.check_resolution when that is finer
+LINE_RESOLUTION = 0.01
 ANGLE_TOLERANCE = 0.1  # rad, orientation tolerance of the goal test
 RETREAT_DISTANCE = 0.08  # m, grasps are approached / left along the approach axis over this
 LIFT_HEIGHT = 0.05  # m, objects are lifted off / lowered onto surfaces vertically over this
@@ -142,6 +145,6 @@ def _exact(p: Pose | None) -> bytes:
     return b"" if p is None else np.concatenate([p.position, p.orientation]).astype(float).tobytes()
 
 
-__all__ = ["ANGLE_TOLERANCE", "BoundedCache", "Candidate", "Deadline", "GOAL", "GOAL_POSE",
+__all__ = ["ANGLE_TOLERANCE", "BoundedCache", "Candidate", "Deadline", "GOAL", "GOAL_POSE", "LINE_RESOLUTION",
            "MOTION_CACHE_ENTRIES", "Node", "PoseKey", "Query", "RESOLUTION", "START", "START_POSE", "SearchTimeout",
            "Transition"]
