@@ -72,6 +72,7 @@ NS = 1_000_000_000
 BASE_TIME_NS = 1_735_689_600 * NS  # 2025-01-01T00:00:00Z: every bag starts here (reproducible)
 TMP_PREFIX = ".gmam-bag-tmp-"
 STALE_AFTER_S = 24 * 3600.0
+MAX_NAME_TRIES = 1000  # write_new_plan_bag: stem, stem_2, ... stem_1000
 BAG_FORMAT = "1"
 WORLD_FRAME = "world"
 OBJECT_FRAME = "object"
@@ -510,6 +511,20 @@ def write_plan_bag(directory: Path, name: str, request, plan: Plan,
 
 # ---- reading -------------------------------------------------------------------------------
 
+def write_new_plan_bag(directory: Path, stem: str, request, plan: Plan,
+                       robot_descriptions: Mapping[str, str] | None = None, **options) -> Path:
+    """:func:`write_plan_bag` under ``stem``, or ``stem_2``, ``stem_3``, ... when that name is
+    taken (two plans recorded in the same second with the same seed): never overwrites a bag,
+    never loses the new one.  ``options``: ``joint_state_rate``, ``metadata``."""
+    for n in range(1, MAX_NAME_TRIES + 1):
+        name = stem if n == 1 else f"{stem}_{n}"
+        try:
+            return write_plan_bag(directory, name, request, plan, robot_descriptions, **options)
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"bags {stem} to {stem}_{MAX_NAME_TRIES} exist already in {directory}")
+
+
 def _pose_of(msg) -> Pose:
     q = np.array([msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w])
     return Pose.of((msg.position.x, msg.position.y, msg.position.z), q if np.any(q) else (0, 0, 0, 1))
@@ -595,5 +610,5 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
 __all__ = [
     "BASE_TIME_NS", "BagError", "clean_stale_temporaries", "interpolate_object_poses", "interpolate_positions",
     "list_bags", "pose_from_any", "read_custom_data", "read_messages", "read_plan_bag", "robots_of",
-    "sample_times", "sanitize_bag_name", "write_plan_bag",
+    "sample_times", "sanitize_bag_name", "write_new_plan_bag", "write_plan_bag",
 ]

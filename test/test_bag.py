@@ -128,6 +128,18 @@ def test_robot_description_is_transient_local(written):
     assert meta["custom_data"]["gmam.format"] == "1"
 
 
+def test_a_new_bag_under_a_taken_name_gets_the_next_free_one(written):
+    """Two plans recorded in the same second with the same seed: both kept, none overwritten."""
+    directory, path, plan = written
+    before = path.stat().st_mtime_ns
+    second = bag.write_new_plan_bag(directory, "plan_1", REQUEST, plan, URDF)
+    third = bag.write_new_plan_bag(directory, "plan_1", REQUEST, plan, URDF)
+    assert (second.name, third.name) == ("plan_1_2", "plan_1_3")
+    assert path.stat().st_mtime_ns == before
+    for p in (path, second, third):
+        assert bag.read_plan_bag(p)[1].trajectory.joint_names == JOINTS
+
+
 def test_reproducible(tmp_path):
     plan = make_plan()
     a = bag.write_plan_bag(tmp_path / "1", "same", REQUEST, plan, URDF)

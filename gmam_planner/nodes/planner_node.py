@@ -28,7 +28,7 @@ from gmam_msgs_py.automaton_conv import automaton_from_msg
 from gmam_msgs_py.plan_conv import fill_response, statistics_to_msg
 
 from ..automaton import build_automaton
-from ..bag import write_plan_bag
+from ..bag import write_new_plan_bag
 from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
@@ -178,8 +178,9 @@ class PlannerNode(Node):
             fill_response(res, result.plan)
             if req.record and res.success:
                 try:
-                    res.bag_path = str(write_plan_bag(self.bag_dir, time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}", request, result.plan,
-                                                      self._descriptions))
+                    stem = time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}"
+                    res.bag_path = str(write_new_plan_bag(self.bag_dir, stem, request, result.plan,
+                                                          self._descriptions))
                 except OSError as exc:
                     res.message += f"; bag not written: {exc}"
         self.get_logger().info(f"{request.method} request (seed {req.seed}): {res.message} "
