@@ -509,8 +509,6 @@ def write_plan_bag(directory: Path, name: str, request, plan: Plan,
     return final
 
 
-# ---- reading -------------------------------------------------------------------------------
-
 def write_new_plan_bag(directory: Path, stem: str, request, plan: Plan,
                        robot_descriptions: Mapping[str, str] | None = None, **options) -> Path:
     """:func:`write_plan_bag` under ``stem``, or ``stem_2``, ``stem_3``, ... when that name is
@@ -524,6 +522,8 @@ def write_new_plan_bag(directory: Path, stem: str, request, plan: Plan,
             continue
     raise FileExistsError(f"bags {stem} to {stem}_{MAX_NAME_TRIES} exist already in {directory}")
 
+
+# ---- reading -------------------------------------------------------------------------------
 
 def _pose_of(msg) -> Pose:
     q = np.array([msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w])

@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from .cache import atomic_write as cache_atomic_write
-from .cell import MAX_JOBS
+from .cell import CHECK_RESOLUTION, MAX_JOBS
 from .params import ParameterError, check_seed
 from .path_profile import mean_stages, profile_markdown, stage_profile
 from .plan import METHODS, duration_seconds
@@ -599,7 +599,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
         extra.append(("Transitions before mode-level shortcutting",
                       lambda s: _fmt(s.get("mean_found_transitions"))))
     if any("checked_plans" in summary[m] for m in methods):
-        res = meta.get("check_resolution", 0.01)  # runs before it was recorded checked at 0.01
+        res = meta.get("check_resolution", CHECK_RESOLUTION)  # older runs checked at the default
         extra.append((f"Solved plans failing `gmam check` ({res:g} rad)",
                       lambda s: f"{s.get('check_failures', 0)} of {s.get('checked_plans', 0)}"))
     if "mean_service_overhead" in any_method:

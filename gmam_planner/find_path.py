@@ -101,8 +101,8 @@ class FindPath:
     def verify(self, node: Node) -> bool:
         """Re-plan ``node``'s transition from its parent with the roadmap routes also checked
         at ``fine_resolution`` (planner.check_resolution, the plan checker's step; the search
-        itself checks them at ``resolution``, which can step over a grazing contact).  The search calls this for
-        the transitions of a plan it is about to return.  On success the node's transition
+        itself checks them at ``resolution``, which can step over a grazing contact).  The
+        search calls this for the transitions of a plan it is about to return.  On success the node's transition
         is replaced by the verified one (the same routes unless a graze forced another, then
         shortcut: :func:`gmam_planner.routes.shortcut`) and True is returned; False means no
         fine-checked motion exists."""

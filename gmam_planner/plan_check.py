@@ -35,16 +35,11 @@ RESOLUTION = CHECK_RESOLUTION
 
 
 def check_resolution(name: str, value) -> float:
-    """``value`` as a collision-check step in rad, or a ParameterError naming ``name``."""
-    from .params import ParameterError
+    """``value`` as a collision-check step in rad, or a ParameterError naming ``name``: the
+    range and checks of ``planner.check_resolution`` (the CLI flags that override it)."""
+    from .params import get_float
     lo, hi = CHECK_RESOLUTION_RANGE
-    try:
-        res = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, "must be a number of rad") from None
-    if not lo <= res <= hi:  # also refuses nan
-        raise ParameterError(name, value, f"must be in [{lo:g}, {hi:g}] rad")
-    return res
+    return get_float({name: value}, name, lo=lo, hi=hi)
 
 
 def _holders(label: str) -> list[str]:

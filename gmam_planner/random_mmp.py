@@ -39,8 +39,8 @@ What differs (so that the comparison isolates the search, as in the paper's eval
   instead of RRT-Connect, as G_MAM plans them.  It shows how much
   of G_MAM's advantage comes from its search rather than from its roadmaps.
 * As for G_MAM, the transitions of a path that reaches the goal are re-planned with their
-  routes checked at planner.check_resolution and shortcut (:meth:`Expander.verify`) before it is returned;
-  every method's routes get the same shortcut, roadmap routes included.
+  routes checked at planner.check_resolution and shortcut (:meth:`Expander.verify`) before
+  it is returned; every method's routes get the same shortcut, roadmap routes included.
 """
 from __future__ import annotations
 

@@ -2,7 +2,8 @@
 
 The routes of a returned plan (roadmap shortest paths, RRT-Connect paths) are shortcut with
 :func:`shortcut` while the plan is verified at planner.check_resolution, for every method
-alike: a PRM* shortest path zig-zags between milestones as much as a sampling planner's path wanders.
+alike: a PRM* shortest path zig-zags between milestones as much as a sampling planner's path
+wanders.
 """
 from __future__ import annotations
 

@@ -247,8 +247,9 @@ def _invalidate(node: Node) -> None:
 
 
 def verify_chain(ex: Expander, goal: Node) -> Node | None:
-    """Verify the transitions on the path to ``goal`` (Expander.verify, at planner.check_resolution); returns
-    the first node whose transition fails, else None (costs updated)."""
+    """Verify the transitions on the path to ``goal`` (Expander.verify, at
+    planner.check_resolution); returns the first node whose transition fails, else None
+    (costs updated)."""
     for node in trace(goal)[1:]:
         if not ex.verify(node):
             return node

@@ -13,8 +13,9 @@ waypoints.  A jump from ``a`` to ``b`` is taken when
   edge leaving ``a``'s state (:meth:`Expander.candidates`) resolves to exactly ``b`` (same
   state, object pose, grasps and configurations; a handoff's receiving grasp is the one ``b``
   has), and
-* its motion exists with the plan checker's step (planner.check_resolution) (:meth:`Expander.fine_transition`,
-  as :meth:`Expander.verify` plans the transitions of a returned plan), and
+* its motion exists at the plan checker's step, planner.check_resolution
+  (:meth:`Expander.fine_transition`, as :meth:`Expander.verify` plans the transitions of a
+  returned plan), and
 * it takes no longer than the transitions it replaces.
 
 The nodes from ``b`` on are untouched, so the rest of the plan stays valid: a transition
