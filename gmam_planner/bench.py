@@ -197,6 +197,10 @@ def summarize(rows: list[dict], methods: Sequence[str] | None = None) -> dict:
         if all(r.get("found_path_duration") is not None for r in common) and common:
             s["mean_found_path_duration"] = _mean([r["found_path_duration"] for r in common])
             s["mean_found_transitions"] = _mean([r["found_transitions"] for r in common])
+        if all(r.get("first_plan_time") is not None for r in common) and common:
+            s["median_first_plan_time"] = _median([r["first_plan_time"] for r in common])
+            s["mean_first_path_duration"] = _mean([r["first_path_duration"] for r in common])
+            s["mean_refinements"] = _mean([r["refinements"] for r in common])
         stages = mean_stages(common)
         if stages is not None:
             s["mean_stages"] = stages
@@ -238,6 +242,11 @@ def _row(query: int, method: str, seed: int, code: int, message: str, stats, wal
     row["found_path_duration"] = float(stats.found_path_duration) if found else None
     row["found_transitions"] = int(stats.found_transitions) if found else None
     row["shortcuts"] = int(stats.shortcuts) if found else None
+    # the first verified plan and the cheaper ones found after it (planner.refine_factor)
+    first = found and getattr(stats, "first_plan_time", 0.0) > 0
+    row["first_plan_time"] = float(stats.first_plan_time) if first else None
+    row["first_path_duration"] = float(stats.first_path_duration) if first else None
+    row["refinements"] = int(stats.refinements) if first else None
     row["stages"] = stages if success else None
     return row
 
@@ -444,6 +453,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         "methods": list(config.methods), "jobs": config.jobs if not config.via_service else 1,
         "via_service": config.via_service, "checked": config.check,
         **({"check_resolution": config.check_resolution} if config.check else {}),
+        "refine_factor": cell.planner.refine_factor,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
                      "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
                      "python": platform.python_version()},
@@ -549,6 +559,17 @@ def _fmt(v, unit: str = "", pct: bool = False) -> str:
     return f"{v:.2f}{unit}"
 
 
+def _refine_note(meta: dict) -> str:
+    """What G_MAM did after its first plan (runs before planner.refine_factor: nothing)."""
+    if "gmam" not in meta["methods"]:
+        return ""
+    factor = meta.get("refine_factor", 0.0)
+    if not factor:
+        return " G_MAM returns its first plan, as the paper's Alg. 2 does (`planner.refine_factor` 0)."
+    return (f" G_MAM searches on after its first plan for up to {factor:g} times the expansions that took, "
+            f"for a cheaper one (`planner.refine_factor` {factor:g}; not in the paper).")
+
+
 def _paper_method(m: str, methods: Sequence[str]) -> str:
     """Which of the paper's columns goes beside method ``m``: its own, or, for the online
     Random-MMP when the run has no ``random_mmp``, the paper's Random-MMP."""
@@ -577,7 +598,8 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
              f"methods {', '.join(methods)}, "
              + ("through the ROS service" if meta.get("via_service") else f"{meta['jobs']} worker process(es)") + ".",
              "", "Laid out like Fig. 12 of Dobson & Bekris (IROS 2015). As in the paper, the means are over the "
-             "queries solved by all methods; the timeout rate is over all queries.", "",
+             "queries solved by all methods; the timeout rate is over all queries."
+             + _refine_note(meta), "",
              f"Queries solved by all methods: {summary[methods[0]]['solved_by_all']} of {meta['queries']}.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     any_method = summary[methods[0]]
@@ -598,6 +620,10 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
                       lambda s: _fmt(s.get("mean_found_path_duration"), "s")))
         extra.append(("Transitions before mode-level shortcutting",
                       lambda s: _fmt(s.get("mean_found_transitions"))))
+    if any("median_first_plan_time" in summary[m] for m in methods):
+        extra.append(("Median time to the first plan (s)", lambda s: _fmt(s.get("median_first_plan_time"), "s")))
+        extra.append(("First plan's path, as found (s)", lambda s: _fmt(s.get("mean_first_path_duration"), "s")))
+        extra.append(("Cheaper plans found after the first", lambda s: _fmt(s.get("mean_refinements"))))
     if any("checked_plans" in summary[m] for m in methods):
         res = meta.get("check_resolution", CHECK_RESOLUTION)  # older runs checked at the default
         extra.append((f"Solved plans failing `gmam check` ({res:g} rad)",

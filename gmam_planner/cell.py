@@ -25,6 +25,9 @@ MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mist
 # (gmam check's too); no coarser than the search's own 0.05, no finer than 0.1 mm of hand travel
 CHECK_RESOLUTION = 0.01
 CHECK_RESOLUTION_RANGE = (1e-4, 0.05)
+# planner.refine_factor: the refinement's expansions per expansion to the first plan
+REFINE_FACTOR = 3.0
+MAX_REFINE_FACTOR = 100.0
 ARM_SIDES = ("left", "right")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 # Set by rclpy itself on every node; they reach the cell's dictionary when given with -p.
@@ -88,6 +91,8 @@ class PlannerParams:
     max_acceleration: tuple[float, ...] | None = None  # rad/s^2 per joint s0..w2; None = unlimited
     gripper_time: float = 0.0  # s the arms stand still at every grasp and release
     check_resolution: float = CHECK_RESOLUTION  # rad, the returned plan's collision-check step
+    # gmam: after the first plan, search on for this many times its expansions (0 = Alg. 2)
+    refine_factor: float = REFINE_FACTOR
 
 
 @dataclass(frozen=True)
@@ -287,6 +292,7 @@ def _parse_planner(params: Params) -> PlannerParams:
         gripper_time=get_float(params, "planner.gripper_time", d.gripper_time, lo=0.0, hi=MAX_GRIPPER_TIME),
         check_resolution=get_float(params, "planner.check_resolution", d.check_resolution,
                                    lo=CHECK_RESOLUTION_RANGE[0], hi=CHECK_RESOLUTION_RANGE[1]),
+        refine_factor=get_float(params, "planner.refine_factor", d.refine_factor, lo=0.0, hi=MAX_REFINE_FACTOR),
     )
 
 

@@ -84,6 +84,11 @@ class PlanStatistics:
     found_transitions: int = 0
     found_path_duration: float = 0.0
     shortcuts: int = 0
+    # the first verified plan (s from the query's start, and its path as found) and the
+    # cheaper plans found after it (planner.refine_factor)
+    first_plan_time: float = 0.0
+    first_path_duration: float = 0.0
+    refinements: int = 0
 
 
 def statistics_fields(s: PlanStatistics) -> dict:

@@ -378,7 +378,8 @@ class Planner:
                                                       "one at a time with the others standing still")
             ex.prelude = [homing]
         if method == "gmam":
-            search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets))
+            search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets),
+                                refine_factor=self.cell.planner.refine_factor)
         else:
             from .random_mmp import RandomMMP
             search = RandomMMP(ex, goal_bias=self.goal_bias, method=method)

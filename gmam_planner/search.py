@@ -188,16 +188,20 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
     return Plan(transitions, trajectory, statistics)
 
 
-def solved(ex, goal: Node, stats, t0: float, checks0: int, expansions: int,
+def solved(ex, found: Node | tuple[Node, list], stats, t0: float, checks0: int, expansions: int,
            shortcut: bool = False) -> "SearchResult":
-    """The SUCCESS result for ``goal``: statistics completed, plan traced (and, with
-    ``shortcut``, shortcut at the level of modes, :mod:`shortcut`) and timed."""
+    """The SUCCESS result for ``found``, a goal node or the :func:`steps_to` of one:
+    statistics completed, plan traced (and, with ``shortcut``, shortcut at the level of
+    modes, :mod:`shortcut`) and timed."""
     stats.expansions = expansions
-    start, steps = steps_to(goal)
+    start, steps = steps_to(found) if isinstance(found, Node) else found
     # the arms' way home from the request's start_state, if any, comes first (not shortcut)
     prelude = [(start, tr) for tr in ex.prelude]
     stats.found_transitions = len(prelude) + len(steps)
     stats.found_path_duration = sum(tr.cost for _, tr in prelude + steps)
+    if not stats.first_plan_time:  # the only plan found (else the search set them)
+        stats.first_plan_time = time.monotonic() - t0
+        stats.first_path_duration = stats.found_path_duration
     if shortcut:
         steps, stats.shortcuts = shortcut_plan(ex, start, steps)
     steps = prelude + steps
@@ -257,15 +261,33 @@ def verify_chain(ex: Expander, goal: Node) -> Node | None:
     return None
 
 
+# h is not admissible: along the best plans of 40 Shelves queries it was 1.33x the cost to go
+# at the median and up to 2.13x (c_{U,V} is a C-space path length over the slowest joint's
+# limit, while a motion lasts as long as its slowest joint needs).  The refinement orders and
+# prunes with this share of it, so that it seldom cuts off a shorter plan.
+REFINE_HEURISTIC_WEIGHT = 0.5
+COST_EPS = 1e-6  # s, a plan must be at least this much shorter to count as better
+
+
 class GmamSearch:
-    """Algorithm 2 on one query.  ``max_expansions`` (optional) bounds the loop for tests."""
+    """Algorithm 2 on one query.  ``max_expansions`` (optional) bounds the loop for tests.
+
+    ``refine_factor`` (planner.refine_factor; not in the paper): after the first verified
+    plan the search goes on for up to that many times the expansions the first plan took,
+    looking for a cheaper one.  It takes the open node of least cost + (1 + expanded) * w * h
+    (w = REFINE_HEURISTIC_WEIGHT) and skips a node whose cost + w * h cannot beat the best
+    plan; every cheaper plan reached is verified like the first.  It ends early when no open
+    node can beat it; on a timeout the best plan so far is returned.  Counted in expansions,
+    not seconds, so a plan depends only on the request, the cell and the seed.  0 returns the
+    first plan, as the paper's Alg. 2 does."""
 
     method = "gmam"
 
     def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None,
-                 shortcut: bool = True):
+                 shortcut: bool = True, refine_factor: float = 0.0):
         self.ex, self.h, self.max_expansions = expander, heuristic, max_expansions
         self.shortcut = shortcut
+        self.refine_factor = float(refine_factor)
         self.expansions = 0
 
     def _verify(self, goal: Node) -> Node | None:
@@ -284,12 +306,19 @@ class GmamSearch:
         open_set: list[Node] = [start]
         exhausted: set[int] = set()
         goal: Node | None = None
+        # the cheapest verified plan so far: its cost and its steps (the tree may change after)
+        best: tuple[float, list] | None = None
+        refine_left = 0
+        w = REFINE_HEURISTIC_WEIGHT
 
         def finish(status: str, message: str, plan: Plan | None = None) -> SearchResult:
             stats.search_time = time.monotonic() - t0
             stats.expansions = self.expansions
             stats.collision_checks = ex.wc.checks - checks0
             return SearchResult(status, message, plan, stats)
+
+        def best_plan() -> SearchResult:
+            return solved(ex, best[1], stats, t0, checks0, self.expansions, shortcut=self.shortcut)
 
         in_open = {start.serial}
         rejected: set[tuple[int, int]] = set()  # (parent, child) whose motion failed verification
@@ -299,16 +328,31 @@ class GmamSearch:
                 if goal is not None:
                     bad = self._verify(goal)
                     if bad is None:
-                        break
-                    rejected.add((bad.parent.serial, bad.serial))
-                    _invalidate(bad)
+                        if best is None:
+                            stats.first_plan_time = time.monotonic() - t0
+                            stats.first_path_duration = goal.cost + sum(tr.cost for tr in ex.prelude)
+                            refine_left = round(self.refine_factor * self.expansions)
+                        else:
+                            stats.refinements += 1
+                        best = (goal.cost, steps_to(goal))
+                    else:
+                        rejected.add((bad.parent.serial, bad.serial))
+                        _invalidate(bad)
                     goal = None
+                if best is not None and refine_left <= 0:
+                    return best_plan()
                 ex.deadline.check()
-                live = [n for n in open_set if n.serial not in exhausted and not math.isinf(n.cost)]
+                bound = math.inf if best is None else best[0] - COST_EPS
+                live = [n for n in open_set if n.serial not in exhausted and not math.isinf(n.cost)
+                        and (best is None or n.cost + w * n.h < bound)]
+                if best is not None and (not live or (self.max_expansions is not None
+                                                      and self.expansions >= self.max_expansions)):
+                    return best_plan()
                 if not live or (self.max_expansions is not None and self.expansions >= self.max_expansions):
                     return finish(EXHAUSTED, f"search space exhausted after {self.expansions} expansions "
                                              f"({len(open_set)} nodes): no plan over the precomputed poses and grasps")
-                u = min(live, key=lambda n: (n.cost + (1 + n.expanded) * n.h, n.serial))
+                hw = 1.0 if best is None else w
+                u = min(live, key=lambda n: (n.cost + (1 + n.expanded) * hw * n.h, n.serial))
                 kids = ex.children(u)
                 if not kids:
                     exhausted.add(u.serial)
@@ -327,12 +371,15 @@ class GmamSearch:
                         # o may bring back a subtree cut off by a failed verification,
                         # and with it a goal node reached before: that counts as found
                         for m in update_cost(o):
-                            if ex.is_goal(m) and (goal is None or m.cost < goal.cost):
+                            if ex.is_goal(m) and (goal is None or m.cost < goal.cost) and m.cost < bound:
                                 goal = m
                 u.expanded += 1
                 self.expansions += 1
-            return solved(ex, goal, stats, t0, checks0, self.expansions, shortcut=self.shortcut)
+                if best is not None:
+                    refine_left -= 1
         except SearchTimeout:
+            if best is not None:
+                return best_plan()
             return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
                                    f"({self.expansions} expansions, {len(open_set)} nodes)")
 

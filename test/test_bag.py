@@ -512,9 +512,10 @@ def test_a_bag_recorded_before_start_state_existed_still_reads():
     assert plan.statistics.found_transitions == 3
 
 
-def test_replaying_an_old_bag_skips_only_the_outdated_type():
+def test_replaying_an_old_bag_skips_only_the_outdated_types():
     pytest.importorskip("rclpy")
     from gmam_planner.replay import replay_bag
     counts = replay_bag(OLD_BAG, rate=float("inf"), wait_for_subscribers=0.0, linger=0.0)
-    assert "/gmam/request" not in counts  # its recorded definition lacks start_state
-    assert counts["/gmam/trajectory"] == 1 and counts["/joint_states"] > 0 and counts["/gmam/statistics"] == 1
+    # their recorded definitions lack start_state and first_plan_time
+    assert "/gmam/request" not in counts and "/gmam/statistics" not in counts
+    assert counts["/gmam/trajectory"] == 1 and counts["/joint_states"] > 0

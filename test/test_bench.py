@@ -71,6 +71,10 @@ def recompute(rows: list[dict], methods) -> dict:
         if solved and all(r.get("found_path_duration") is not None for r in solved):
             expected[m]["mean_found_path_duration"] = mean("found_path_duration")
             expected[m]["mean_found_transitions"] = mean("found_transitions")
+        if solved and all(r.get("first_plan_time") is not None for r in solved):
+            expected[m]["median_first_plan_time"] = pystats.median([r["first_plan_time"] for r in solved])
+            expected[m]["mean_first_path_duration"] = mean("first_path_duration")
+            expected[m]["mean_refinements"] = mean("refinements")
         if solved and all(r.get("stages") is not None for r in solved):
             kinds = {k for r in solved for k in r["stages"]}
             expected[m]["mean_stages"] = {
@@ -127,6 +131,10 @@ def test_results_schema(small):
             assert r["found_transitions"] >= r["transitions"]
             assert r["found_path_duration"] >= r["path_duration"] - 1e-6
             assert r["shortcuts"] == 0 or r["method"] == "gmam"
+            # the refinement (G_MAM only) never returns a costlier plan than its first
+            assert 0 < r["first_plan_time"] <= r["search_time"]
+            assert r["first_path_duration"] >= r["found_path_duration"] - 1e-6
+            assert r["refinements"] == 0 or r["method"] == "gmam"
             assert_stages_add_up(r)
         else:
             assert r["path_duration"] is None and r["transitions"] is None and r["stages"] is None

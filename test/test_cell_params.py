@@ -179,7 +179,17 @@ def test_check_resolution_is_the_plan_checkers_step_and_no_preprocessing_setting
     assert cell.planner.check_resolution == 0.002 and cell.digest() == shipped.digest()
 
 
+def test_refine_factor_defaults_to_three_and_is_no_preprocessing_setting(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.refine_factor == 3.0
+    cell = load_cell(_shelves_with(tmp_path, refine_factor=0), require_geometry=True)
+    assert cell.planner.refine_factor == 0.0 and cell.digest() == shipped.digest()
+
+
 @pytest.mark.parametrize("name,value,fragment", [
+    ("refine_factor", -1.0, "must be >= 0.0"),
+    ("refine_factor", 500.0, "must be <= 100.0"),
+    ("refine_factor", "more", "expected a number"),
     ("check_resolution", 0.0, "must be >= 0.0001"),
     ("check_resolution", 0.1, "must be <= 0.05"),  # coarser than the search's own step
     ("check_resolution", "fine", "expected a number"),

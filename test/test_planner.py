@@ -137,19 +137,44 @@ def test_acceleration_limited_timing_times_the_same_plan_for_a_real_arm(setup, g
 def test_plans_are_collision_free_at_the_cells_check_resolution(setup):
     """planner.check_resolution is the step the returned plan is verified at. Query 15 of the
     shelves bench (seed 0) is solved at the default 0.01 rad with a finger grazing the object
-    0.4 mm deep between two of those samples; verified at 0.002 rad, its plan is clear there."""
+    0.4 mm deep between two of those samples (its first plan: no refinement); verified at
+    0.002 rad, its plan is clear there."""
     import dataclasses
     from gmam_planner.bench import plan_seed
     cell, wc, artifacts, planner, _ = setup
     start, goal = random_queries(cell, wc, 16, seed=0)[15]
     request = PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, plan_seed(0, 15))
-    fine_cell = dataclasses.replace(cell, planner=dataclasses.replace(cell.planner, check_resolution=0.002))
-    plans = {res: p.plan(request).plan for res, p in (
-        (0.01, planner), (0.002, Planner(fine_cell, wc, planner.automaton, artifacts)))}
+    cells = {res: dataclasses.replace(cell, planner=dataclasses.replace(cell.planner, check_resolution=res,
+                                                                          refine_factor=0.0))
+             for res in (0.01, 0.002)}
+    plans = {res: Planner(c, wc, planner.automaton, artifacts).plan(request).plan for res, c in cells.items()}
     tol = cell.planner.goal_tolerance
     assert not check_plan(cell, wc, planner.home, plans[0.01], start, goal, tol)
     assert "with object" in " ".join(check_plan(cell, wc, planner.home, plans[0.01], start, goal, tol, 0.002))
     assert not check_plan(cell, wc, planner.home, plans[0.002], start, goal, tol, 0.002)
+
+
+def test_refinement_returns_a_cheaper_verified_plan_than_the_first(setup):
+    """planner.refine_factor: after its first plan (the paper's Alg. 2 result, which
+    refine_factor 0 returns) the search goes on and returns a cheaper one. Query 15 of the
+    shelves bench (seed 0): the first plan takes 10.24 s as found, the refined one 8.48 s."""
+    import dataclasses
+    from gmam_planner.bench import plan_seed
+    cell, wc, artifacts, planner, _ = setup
+    assert cell.planner.refine_factor == 3.0
+    start, goal = random_queries(cell, wc, 16, seed=0)[15]
+    request = PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, plan_seed(0, 15))
+    first_only = dataclasses.replace(cell, planner=dataclasses.replace(cell.planner, refine_factor=0.0))
+    alg2 = Planner(first_only, wc, planner.automaton, artifacts).plan(request).plan.statistics
+    assert alg2.refinements == 0 and alg2.first_path_duration == pytest.approx(alg2.found_path_duration)
+    refined = planner.plan(request).plan
+    s = refined.statistics
+    assert s.first_path_duration == pytest.approx(alg2.found_path_duration)  # the same first plan
+    assert s.refinements >= 1 and s.found_path_duration < s.first_path_duration - 1.0
+    assert s.expansions > alg2.expansions and 0 < s.first_plan_time < s.search_time
+    assert not check_plan(cell, wc, planner.home, refined, start, goal, cell.planner.goal_tolerance)
+    again = planner.plan(request).plan  # deterministic: counted in expansions, not seconds
+    np.testing.assert_array_equal(again.trajectory.positions, refined.trajectory.positions)
 
 
 def test_gripper_time_adds_a_standstill_at_every_grasp_and_release(setup, gmam_result, monkeypatch):

@@ -66,6 +66,9 @@ def print_summary(out: dict) -> None:
         if s["shortcuts"]:
             print(f"  as found: {s['found_transitions']} transitions, {s['found_path_duration']:.2f} s; "
                   f"{s['shortcuts']} mode-level shortcut(s)")
+        if s.get("refinements"):
+            print(f"  first plan after {s['first_plan_time']:.2f} s ({s['first_path_duration']:.2f} s as found); "
+                  f"{s['refinements']} cheaper plan(s) found after it (planner.refine_factor)")
     if out["bag_path"]:
         print(f"  bag: {out['bag_path']}")
 

@@ -51,7 +51,7 @@ def raw_pose(msg) -> Pose:
 # query-time settings a running node takes on at once (`ros2 param set`); the rest of the cell
 # is read at start-up
 RUNTIME_PARAMETERS = ("planner.timeout", "planner.goal_tolerance", "planner.bag_dir", "planner.velocity_scaling",
-                      "planner.max_acceleration", "planner.gripper_time")
+                      "planner.max_acceleration", "planner.gripper_time", "planner.refine_factor")
 
 
 class PlannerNode(Node):

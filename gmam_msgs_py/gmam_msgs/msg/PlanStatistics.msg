@@ -15,3 +15,9 @@ string method
 uint32 found_transitions
 float64 found_path_duration
 uint32 shortcuts
+# Seconds from the query's start to the first verified plan, and that plan's path as found;
+# then how many cheaper plans the refinement found after it (planner.refine_factor; 0 for the
+# other methods, whose first plan is their plan).
+float64 first_plan_time
+float64 first_path_duration
+uint32 refinements
