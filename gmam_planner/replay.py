@@ -46,6 +46,36 @@ def _message_class(msgtype: str):
         return None
 
 
+def _recorded_reader(conn):
+    """A deserializer of ``conn``'s messages with the definition the bag recorded for them."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts.register(get_types_from_msg(conn.msgdef.data, conn.msgtype))
+    return lambda raw: ts.deserialize_cdr(raw, conn.msgtype)
+
+
+def upgraded(old, cls):
+    """``old`` (a message read with an older definition of the type) as a message of today's
+    ``cls``: the fields both definitions have are copied, nested messages alike; a field the
+    old definition lacks keeps its default (as bag.read_plan_bag reads it)."""
+    msg = cls()
+    for name, kind in cls.get_fields_and_field_types().items():
+        if not hasattr(old, name):
+            continue
+        value, current = getattr(old, name), getattr(msg, name)
+        # 'pkg/Name', 'sequence<pkg/Name>', 'sequence<double, 8>', 'pkg/Name[3]', 'double[3]'
+        element = kind.removeprefix("sequence<").split(",")[0].removesuffix(">").split("[")[0]
+        if hasattr(current, "get_fields_and_field_types"):
+            value = upgraded(value, type(current))
+        elif element != kind and "/" in element:
+            element_cls = _message_class(element.replace("/", "/msg/", 1))
+            value = [upgraded(v, element_cls) for v in value]
+        elif isinstance(value, np.ndarray):
+            value = value.tolist()
+        setattr(msg, name, value)
+    return msg
+
+
 def _qos_of(connection):
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rosbags.interfaces import QosDurability, QosReliability
@@ -94,6 +124,7 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
         ts = typestore()
         with Reader(path) as reader:
             publishers, classes, skipped, outdated = {}, {}, [], []
+            recorded = {}  # connection id -> deserializer with the bag's older definition
             tf_conn = []
             for conn in reader.connections:
                 if wanted is not None and conn.topic not in wanted and not (
@@ -110,17 +141,18 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
                     continue
                 if conn.digest and conn.msgtype in ts.fielddefs and conn.digest != ts.hash_rihs01(conn.msgtype):
                     # recorded with an older definition of the type (a bag from before a field
-                    # was added): its bytes would not parse as today's message
+                    # was added): its bytes would not parse as today's message, so it is read
+                    # with the bag's definition and published as today's
+                    recorded[conn.id] = _recorded_reader(conn)
                     outdated.append(conn.topic)
-                    continue
                 classes[conn.id] = cls
                 if conn.topic not in publishers:
                     publishers[conn.topic] = node.create_publisher(cls, conn.topic, _qos_of(conn))
             if skipped:
                 node.get_logger().warning(f"no Python message package for {', '.join(sorted(skipped))}: not replayed")
             if outdated:
-                node.get_logger().warning(f"recorded with an older message definition: {', '.join(sorted(outdated))} "
-                                          "not replayed (gmam replay --render and read_plan_bag still read them)")
+                node.get_logger().info(f"recorded with an older message definition: {', '.join(sorted(outdated))} "
+                                       "(published as today's, the fields it lacks at their defaults)")
 
             deadline = time.monotonic() + wait_for_subscribers
             for topic in wait_topics if wait_for_subscribers > 0 else ():
@@ -165,7 +197,12 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
                         counts[OBJECT_POSE_TOPIC] = counts.get(OBJECT_POSE_TOPIC, 0) + 1
                     continue
                 pub = publishers[conn.topic]
-                if restamp and conn.id in stamped:
+                if conn.id in recorded:
+                    msg = upgraded(recorded[conn.id](raw), classes[conn.id])
+                    if restamp and conn.id in stamped:
+                        msg.header.stamp = clock.now().to_msg()
+                    pub.publish(msg)
+                elif restamp and conn.id in stamped:
                     msg = deserialize_message(raw, classes[conn.id])
                     msg.header.stamp = clock.now().to_msg()
                     pub.publish(msg)

@@ -512,10 +512,25 @@ def test_a_bag_recorded_before_start_state_existed_still_reads():
     assert plan.statistics.found_transitions == 3
 
 
-def test_replaying_an_old_bag_skips_only_the_outdated_types():
+def test_replaying_an_old_bag_publishes_every_topic():
+    """Its PlanRequest and PlanStatistics were recorded with older definitions (before
+    start_state and first_plan_time): they go out as today's types."""
     pytest.importorskip("rclpy")
     from gmam_planner.replay import replay_bag
     counts = replay_bag(OLD_BAG, rate=float("inf"), wait_for_subscribers=0.0, linger=0.0)
-    # their recorded definitions lack start_state and first_plan_time
-    assert "/gmam/request" not in counts and "/gmam/statistics" not in counts
+    assert counts["/gmam/request"] == 1 and counts["/gmam/statistics"] == 1
     assert counts["/gmam/trajectory"] == 1 and counts["/joint_states"] > 0
+
+
+def test_an_old_definitions_message_is_upgraded_field_by_field():
+    pytest.importorskip("gmam_msgs")
+    from gmam_msgs.msg import PlanRequest, PlanStatistics
+    from gmam_planner.replay import upgraded
+    old = {topic: msg for topic, _, _, msg in bag.read_messages(OLD_BAG, {"/gmam/request", "/gmam/statistics"})}
+    stats = upgraded(old["/gmam/statistics"], PlanStatistics)
+    assert stats.found_transitions == 3 and stats.method == old["/gmam/statistics"].method
+    assert stats.search_time == old["/gmam/statistics"].search_time and stats.first_plan_time == 0.0
+    request = upgraded(old["/gmam/request"], PlanRequest)
+    assert request.seed == 7 and request.method == "gmam"
+    assert request.object_goal.position.x == old["/gmam/request"].object_goal.position.x
+    assert list(request.start_state.name) == []  # absent from its definition: the default
