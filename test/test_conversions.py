@@ -142,6 +142,23 @@ def test_artifacts_round_trip():
     assert b.heuristic.state_names == ["a", "b", "a|b"]
 
 
+def test_artifact_poses_come_back_bit_for_bit():
+    """The planner node must plan as the same artifacts do in process: a pose's unit quaternion
+    normalised a second time can move its last bit, and with it a plan."""
+    rng = np.random.default_rng(0)
+    unit = (Pose.of((0.0, 0.0, 0.0), rng.normal(size=4)).orientation for _ in range(1000))
+    q = next(q for q in unit if not np.array_equal(Pose.of((0.0, 0.0, 0.0), q).orientation, q))
+    a = make_artifacts()
+    a.grasps[0] = Grasp(0, Pose(np.array([0.1, 0.2, 0.3]), q))
+    a.stable_poses[0] = StablePose(0, "table", Pose(np.array([0.7, 0.0, 0.8]), q), a.stable_poses[0].grasps)
+    a.handoffs[0] = Handoff(0, a.handoffs[0].sets, Pose(np.array([0.6, 0.1, 1.2]), q), a.handoffs[0].first,
+                            a.handoffs[0].second)
+    msgs = ac.artifacts_to_msgs(a)
+    b = ac.artifacts_from_msgs(*(deserialize_message(serialize_message(m), type(m)) for m in msgs))
+    for pose in (b.grasps[0].gripper_in_object, b.stable_poses[0].pose, b.handoffs[0].pose):
+        assert pose.orientation.tobytes() == q.tobytes()
+
+
 def test_artifacts_hash_mismatch():
     msg, roadmaps, heur = ac.artifacts_to_msgs(make_artifacts())
     roadmaps.cell_hash = "other"
