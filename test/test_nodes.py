@@ -213,3 +213,9 @@ def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(sessi
     after = results["after_params"]
     assert after["success"] and after["waits"]
     assert after["waits"] == pytest.approx([0.6] * len(after["waits"]), abs=1e-6)
+    # planner.refine_factor 0: the same query's first plan, not refined
+    assert params["refine"] == {"ok": True, "reason": ""}, params
+    first, refined = results["first_only"], results["solve"]
+    assert first["success"] and first["refinements"] == 0
+    assert first["found_path_duration"] == pytest.approx(refined["first_path_duration"])
+    assert refined["found_path_duration"] <= refined["first_path_duration"] + 1e-9

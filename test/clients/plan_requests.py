@@ -80,7 +80,10 @@ def main() -> int:
     results["solve"] = {"success": res.success, "status": res.status, "message": res.message,
                         "bag_path": res.bag_path, "points": len(res.trajectory.points),
                         "transitions": [t.kind for t in res.transitions],
-                        "path_duration": res.statistics.path_duration}
+                        "path_duration": res.statistics.path_duration,
+                        "first_path_duration": res.statistics.first_path_duration,
+                        "found_path_duration": res.statistics.found_path_duration,
+                        "refinements": res.statistics.refinements}
     if res.success:
         plan = plan_from_response(res)
         np.savez(out_dir / "plan.npz", times=plan.trajectory.times, positions=plan.trajectory.positions,
@@ -116,6 +119,12 @@ def main() -> int:
     tr = plan_from_response(res).trajectory if res.success else None
     results["after_params"] = {"success": res.success, "waits": [] if tr is None else [
         float(tr.times[i] - tr.times[i - 1]) for i in range(1, len(tr.times)) if tr.holding[i] != tr.holding[i - 1]]}
+    # refine_factor 0: the first plan, as the paper's Alg. 2 returns it
+    results["params"]["refine"] = set_parameter(node, "planner_node", "planner.refine_factor", 0.0)
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
+    results["first_only"] = {"success": res.success, "refinements": res.statistics.refinements,
+                             "found_path_duration": res.statistics.found_path_duration,
+                             "first_path_duration": res.statistics.first_path_duration}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}
