@@ -122,7 +122,8 @@ class PlannerNode(Node):
         self.get_logger().info(
             f"ready: {len(artifacts.stable_poses)} stable poses, {len(artifacts.handoffs)} handoffs, "
             f"roadmaps {', '.join(f'{a}={len(r.vertices)}' for a, r in artifacts.roadmaps.items())}; "
-            f"plans verified every {self.cell.planner.check_resolution:g} rad (planner.check_resolution); "
+            f"plans verified every {self.cell.planner.check_resolution:g} rad (planner.check_resolution), "
+            f"refined for {self.cell.planner.refine_factor:g}x the first plan's expansions (planner.refine_factor); "
             f"serving {PLAN_SERVICE}")
 
     def _reject(self, topic: str, reason: str) -> None:
