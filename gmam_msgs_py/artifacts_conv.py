@@ -19,9 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from gmam_planner.artifacts import ArmGrasp, Artifacts, Grasp, Handoff, Heuristic, Roadmap, StablePose
-from gmam_planner.geometry import Pose
 
-from .plan_conv import float64_array, pose_to_msg, to_numpy, uint32_array
+from .plan_conv import float64_array, pose_to_msg, raw_pose_from_msg, to_numpy, uint32_array
 
 
 def _handoff_name(sets) -> str:
@@ -33,15 +32,6 @@ def _parse_handoff_name(name: str):
     if len(parts) != 2 or not all(parts):
         raise ValueError(f"handoff state name {name!r} is not 'U|V'")
     return tuple(tuple(p.split("+")) for p in parts)
-
-
-def _artifact_pose(msg) -> Pose:
-    """A pose exactly as the preprocessing made it.  Its quaternion is unit already, and
-    normalising it again (as pose_from_msg does for a request's pose) can move its last bit:
-    the planner node then planned some queries differently from the same artifacts in
-    process (Shelves bench query 23 of seed 0)."""
-    p, o = msg.position, msg.orientation
-    return Pose(np.array([p.x, p.y, p.z], dtype=float), np.array([o.x, o.y, o.z, o.w], dtype=float))
 
 
 def arm_config_to_msg(arm: str, q, grasp: int = -1):
@@ -130,17 +120,17 @@ def artifacts_from_msgs(msg, roadmaps=None, heuristic=None, check_hash: bool = T
     for part, name in ((roadmaps, "RoadmapArray"), (heuristic, "Heuristic")):
         if check_hash and part is not None and part.cell_hash and msg.cell_hash and part.cell_hash != msg.cell_hash:
             raise ValueError(f"{name} cell_hash {part.cell_hash[:12]} != Artifacts cell_hash {msg.cell_hash[:12]}")
-    grasps = [Grasp(i, _artifact_pose(p)) for i, p in enumerate(msg.grasps)]
+    grasps = [Grasp(i, raw_pose_from_msg(p)) for i, p in enumerate(msg.grasps)]
     stable_poses = []
     for i, sp in enumerate(msg.stable_poses):
         by_arm: dict[str, list[ArmGrasp]] = {}
         for g in sp.grasps:
             by_arm.setdefault(g.arm, []).append(arm_grasp_from_msg(g))
-        stable_poses.append(StablePose(i, sp.surface, _artifact_pose(sp.pose), by_arm))
+        stable_poses.append(StablePose(i, sp.surface, raw_pose_from_msg(sp.pose), by_arm))
     handoffs = []
     for i, h in enumerate(msg.handoffs):
         sets = _parse_handoff_name(h.state)
-        handoffs.append(Handoff(i, sets, _artifact_pose(h.pose),  # type: ignore[arg-type]
+        handoffs.append(Handoff(i, sets, raw_pose_from_msg(h.pose),  # type: ignore[arg-type]
                                 tuple(arm_grasp_from_msg(g) for g in h.first),
                                 tuple(arm_grasp_from_msg(g) for g in h.second)))
     home = {c.arm: to_numpy(c.positions) for c in msg.home}

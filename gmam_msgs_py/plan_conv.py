@@ -82,6 +82,14 @@ def pose_to_msg(pose: Pose):
                    orientation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
 
 
+def raw_pose_from_msg(msg) -> Pose:
+    """Core Pose from a ``geometry_msgs/Pose`` exactly as sent, not normalised: a request's
+    pose, so the planner can reject a bad quaternion, and the artifacts' poses, whose unit
+    quaternions a second normalisation could move by a last bit (and with it a plan)."""
+    p, o = msg.position, msg.orientation
+    return Pose(np.array([p.x, p.y, p.z], dtype=float), np.array([o.x, o.y, o.z, o.w], dtype=float))
+
+
 def pose_from_msg(msg) -> Pose:
     """Core Pose from a ``geometry_msgs/Pose`` (the quaternion is normalised; a zero quaternion,
     the ROS default, becomes the identity rotation)."""
@@ -200,7 +208,7 @@ def plan_from_response(response) -> Plan:
 
 __all__ = [
     "duration_from_msg", "duration_to_msg", "fill_response", "plan_from_response", "float64_array", "plan_from_msgs",
-    "plan_to_msgs", "pose_from_msg", "pose_to_msg", "seconds_to_sec_nsec", "statistics_from_msg",
+    "plan_to_msgs", "pose_from_msg", "pose_to_msg", "raw_pose_from_msg", "seconds_to_sec_nsec", "statistics_from_msg",
     "statistics_to_msg", "to_numpy", "trajectory_from_msg", "trajectory_to_msg", "transition_from_msg",
     "transition_to_msg", "uint32_array",
 ]

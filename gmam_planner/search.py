@@ -188,6 +188,12 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
     return Plan(transitions, trajectory, statistics)
 
 
+def found_cost(ex, steps: list) -> float:
+    """Seconds of the plan of ``steps`` as found: the arms' way home first, if any, then
+    every transition's cost."""
+    return sum(tr.cost for tr in [*ex.prelude, *(tr for _, tr in steps)])
+
+
 def solved(ex, found: Node | tuple[Node, list], stats, t0: float, checks0: int, expansions: int,
            shortcut: bool = False) -> "SearchResult":
     """The SUCCESS result for ``found``, a goal node or the :func:`steps_to` of one:
@@ -198,7 +204,7 @@ def solved(ex, found: Node | tuple[Node, list], stats, t0: float, checks0: int, 
     # the arms' way home from the request's start_state, if any, comes first (not shortcut)
     prelude = [(start, tr) for tr in ex.prelude]
     stats.found_transitions = len(prelude) + len(steps)
-    stats.found_path_duration = sum(tr.cost for _, tr in prelude + steps)
+    stats.found_path_duration = found_cost(ex, steps)
     if not stats.first_plan_time:  # the only plan found (else the search set them)
         stats.first_plan_time = time.monotonic() - t0
         stats.first_path_duration = stats.found_path_duration
@@ -330,7 +336,7 @@ class GmamSearch:
                     if bad is None:
                         if best is None:
                             stats.first_plan_time = time.monotonic() - t0
-                            stats.first_path_duration = goal.cost + sum(tr.cost for tr in ex.prelude)
+                            stats.first_path_duration = found_cost(ex, steps_to(goal)[1])
                             refine_left = round(self.refine_factor * self.expansions)
                         else:
                             stats.refinements += 1
@@ -345,10 +351,9 @@ class GmamSearch:
                 bound = math.inf if best is None else best[0] - COST_EPS
                 live = [n for n in open_set if n.serial not in exhausted and not math.isinf(n.cost)
                         and (best is None or n.cost + w * n.h < bound)]
-                if best is not None and (not live or (self.max_expansions is not None
-                                                      and self.expansions >= self.max_expansions)):
-                    return best_plan()
                 if not live or (self.max_expansions is not None and self.expansions >= self.max_expansions):
+                    if best is not None:
+                        return best_plan()
                     return finish(EXHAUSTED, f"search space exhausted after {self.expansions} expansions "
                                              f"({len(open_set)} nodes): no plan over the precomputed poses and grasps")
                 hw = 1.0 if best is None else w

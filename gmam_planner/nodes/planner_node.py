@@ -15,7 +15,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 from rclpy.node import Node
 
 from gmam_msgs.msg import Artifacts as ArtifactsMsg
@@ -25,11 +24,10 @@ from gmam_msgs.msg import RoadmapArray
 from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.artifacts_conv import artifacts_from_msgs
 from gmam_msgs_py.automaton_conv import automaton_from_msg
-from gmam_msgs_py.plan_conv import fill_response, statistics_to_msg
+from gmam_msgs_py.plan_conv import fill_response, raw_pose_from_msg, statistics_to_msg
 
 from ..automaton import build_automaton
 from ..bag import write_new_plan_bag
-from ..geometry import Pose
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
 from ..workcell import BAXTER_URDF, Workcell, find_share_dir
@@ -40,12 +38,6 @@ from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
 # What the planner waits for: key -> (message type, latched topic).
 _INPUTS = {"automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (ArtifactsMsg, ARTIFACTS_TOPIC),
            "roadmaps": (RoadmapArray, ROADMAPS_TOPIC), "heuristic": (HeuristicMsg, HEURISTIC_TOPIC)}
-
-
-def raw_pose(msg) -> Pose:
-    """The request's pose exactly as sent (not normalised), so the planner can reject it."""
-    p, o = msg.position, msg.orientation
-    return Pose(np.array([p.x, p.y, p.z], dtype=float), np.array([o.x, o.y, o.z, o.w], dtype=float))
 
 
 # query-time settings a running node takes on at once (`ros2 param set`); the rest of the cell
@@ -160,7 +152,7 @@ class PlannerNode(Node):
             res.message += "; ".join(reasons)
             return res
         request = PlanningRequest(
-            object_start=raw_pose(req.object_start), object_goal=raw_pose(req.object_goal),
+            object_start=raw_pose_from_msg(req.object_start), object_goal=raw_pose_from_msg(req.object_goal),
             goal_tolerance=req.goal_tolerance, method=req.method or "gmam", timeout=req.timeout, seed=req.seed,
             start_joint_names=list(req.start_state.name), start_joint_positions=list(req.start_state.position),
             start_holding=req.start_holding)
