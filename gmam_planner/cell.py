@@ -93,6 +93,8 @@ class PlannerParams:
     check_resolution: float = CHECK_RESOLUTION  # rad, the returned plan's collision-check step
     # gmam: after the first plan, search on for this many times its expansions (0 = Alg. 2)
     refine_factor: float = REFINE_FACTOR
+    # execution: the next arm starts moving during the one before where the check allows
+    overlap_motions: bool = False
 
 
 @dataclass(frozen=True)
@@ -293,6 +295,7 @@ def _parse_planner(params: Params) -> PlannerParams:
         check_resolution=get_float(params, "planner.check_resolution", d.check_resolution,
                                    lo=CHECK_RESOLUTION_RANGE[0], hi=CHECK_RESOLUTION_RANGE[1]),
         refine_factor=get_float(params, "planner.refine_factor", d.refine_factor, lo=0.0, hi=MAX_REFINE_FACTOR),
+        overlap_motions=get_bool(params, "planner.overlap_motions", d.overlap_motions),
     )
 
 

@@ -96,6 +96,16 @@ def check_trajectory(workcell, trajectory: Trajectory, start_configs: Mapping[st
     return problems
 
 
+def trajectory_collisions(workcell, trajectory: Trajectory, resolution: float = RESOLUTION) -> list[str]:
+    """The collision part of :func:`check_trajectory` alone (its first colliding interval, or
+    nothing), for a piece of a trajectory: :mod:`gmam_planner.overlap` checks its candidates
+    with it."""
+    arms = list(workcell.arms)
+    dof = len(workcell.joint_names(arms[0]))
+    cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
+    return _collisions(workcell, trajectory, arms, cols, resolution)
+
+
 def mismatch(got: list[str], expected: list[str]) -> str:
     """Where two joint name lists first differ."""
     for i, (a, b) in enumerate(zip(got, expected)):
@@ -159,4 +169,4 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     return []
 
 
-__all__ = ["RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "mismatch"]
+__all__ = ["RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "mismatch", "trajectory_collisions"]

@@ -170,6 +170,8 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
         t += tr.cost
     statistics.transitions = len(transitions)
     timing = cell_timing(expander.wc)
+    if expander.cell.planner.overlap_motions:
+        return _overlapped_plan(expander, steps, segments, lead, transitions, statistics, timing)
     if timing.is_paper_model:
         trajectory = time_segments(expander.wc, segments)
         # the paper's path quality, which the search's costs add up to
@@ -185,6 +187,36 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
             end = ends[i - 1] if i else 0.0
             stage.start_time, stage.end_time = start, end
             start = end
+    return Plan(transitions, trajectory, statistics)
+
+
+def _overlapped_plan(ex: Expander, steps: list, segments: list, lead: int, transitions: list[ModeTransition],
+                     statistics: PlanStatistics, timing) -> Plan:
+    """build_plan with planner.overlap_motions: each arm's motion starts as early during the one
+    before as the check allows (:mod:`gmam_planner.overlap`).  A stage runs from its first
+    motion's start to its last motion's end, so stages can overlap; their costs stay the
+    search's."""
+    from .overlap import overlap_segments
+    joined = overlap_segments(ex.wc, segments, ex.cell.planner.check_resolution)
+    ends: list[float] = []
+    times: list[np.ndarray] = []
+    trajectory = time_segments(ex.wc, joined.segments, timing=timing, segment_ends=ends, point_times=times)
+    statistics.path_duration = trajectory.duration if timing.is_paper_model else paper_duration(joined.segments,
+                                                                                                ex.vmax_all)
+
+    def at(i: int, first: bool) -> float:
+        b, lo, hi = joined.spans[i]
+        if first:
+            return (ends[b - 1] if b else 0.0) if lo == 0 else float(times[b][lo])
+        return ends[b] if hi == len(times[b]) - 1 else float(times[b][hi])
+
+    i = lead
+    for tr, stage in zip((tr for _, tr in steps), transitions):
+        first, i = i, i + len(tr.segments)
+        stage.start_time, stage.end_time = at(first, True), at(i - 1, False)
+        early = max(joined.leads[first:i], default=0.0)
+        if early > 0.0:
+            stage.comment = f"{stage.comment}; an arm sets off {early:.2f} s before the motion before it ends".lstrip("; ")
     return Plan(transitions, trajectory, statistics)
 
 

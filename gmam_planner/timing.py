@@ -73,6 +73,13 @@ def piece_points(a: np.ndarray, b: np.ndarray, max_step: float = MAX_STEP) -> np
     return a + (b - a) * t
 
 
+def waypoint_indices(positions: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
+    """Where each waypoint lands in :func:`densify`'s output."""
+    w = np.atleast_2d(np.asarray(positions, dtype=float))
+    counts = [len(piece_points(a, b, max_step)) for a, b in zip(w[:-1], w[1:])]
+    return np.concatenate([[0], np.cumsum(counts, dtype=int)]).astype(int)
+
+
 def piece_durations(positions: np.ndarray, vmax: np.ndarray) -> np.ndarray:
     """Duration of every straight piece: max over joints of |dq_j| / vmax_j."""
     w = np.atleast_2d(np.asarray(positions, dtype=float))
@@ -127,7 +134,8 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
                       object_from_grasp: ObjectFromGrasp | None = None,
                       max_step: float = MAX_STEP, dof: int = 7,
                       timing: ExecutionTiming = ExecutionTiming(),
-                      segment_ends: list[float] | None = None) -> Trajectory:
+                      segment_ends: list[float] | None = None,
+                      point_times: list[np.ndarray] | None = None) -> Trajectory:
     """One :class:`Trajectory` through all segments in sequence.
 
     ``joint_names``/``vmax`` (J,) cover ``arms`` in order, ``dof`` joints each.  Consecutive
@@ -138,7 +146,8 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
     ``timing.gripper_time``, the point where the holders change (a grasp or release between
     segments; a handoff is both, the grasp first) is held that long per gripper: a grasp's wait
     ends the segment before (its end time moves by it), a release's starts the next one.  The
-    end time of every segment is appended to ``segment_ends`` when given.
+    end time of every segment is appended to ``segment_ends`` when given, and the times of its
+    waypoints (its first at the time it starts moving) to ``point_times``.
     """
     vmax = np.asarray(vmax, dtype=float) * timing.velocity_scaling
     J = len(joint_names)
@@ -202,9 +211,12 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
             elif holders[-1] != label and prev <= set(seg.holding):
                 # a grasp: the boundary point belongs to both; record the new holder from here on
                 holders[-1] = label
+        dense_times = np.empty(len(dense))
+        dense_times[0] = t
         for i in range(start, len(dense)):
             if i > 0:
                 t += float(durations[i - 1])
+            dense_times[i] = t
             q = dense[i]
             if carrier is not None:
                 if object_from_grasp is None:
@@ -221,6 +233,8 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
                 accs.append(timed.accelerations[i])
         if segment_ends is not None:
             segment_ends.append(t)
+        if point_times is not None:
+            point_times.append(dense_times[waypoint_indices(w, max_step)])
     positions = np.array(points, dtype=float).reshape(-1, J)
     extra = {}
     if amax is not None:
@@ -249,7 +263,8 @@ def cell_timing(workcell) -> ExecutionTiming:
 
 def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float = MAX_STEP,
                   timing: ExecutionTiming = ExecutionTiming(),
-                  segment_ends: list[float] | None = None) -> Trajectory:
+                  segment_ends: list[float] | None = None,
+                  point_times: list[np.ndarray] | None = None) -> Trajectory:
     """:func:`time_parameterize` with the joint names, velocity limits and FK of ``workcell``.
 
     ``object_from_grasp`` runs FK, which moves that arm of the workcell (state is restored
@@ -259,9 +274,9 @@ def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float =
     return time_parameterize(segments, arms, workcell_joint_names(workcell, arms),
                              workcell_vmax(workcell, arms), workcell.object_pose_from_grasp,
                              max_step=max_step, dof=workcell.dof(arms[0]), timing=timing,
-                             segment_ends=segment_ends)
+                             segment_ends=segment_ends, point_times=point_times)
 
 
 __all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "paper_duration", "arm_path_duration", "densify", "holder_label", "piece_points",
            "path_duration", "piece_durations", "time_parameterize", "time_segments",
-           "workcell_joint_names", "workcell_vmax"]
+           "waypoint_indices", "workcell_joint_names", "workcell_vmax"]

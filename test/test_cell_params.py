@@ -186,6 +186,16 @@ def test_refine_factor_defaults_to_three_and_is_no_preprocessing_setting(tmp_pat
     assert cell.planner.refine_factor == 0.0 and cell.digest() == shipped.digest()
 
 
+def test_overlap_motions_is_off_by_default_a_bool_and_no_preprocessing_setting(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.overlap_motions is False  # the paper's timing: one arm at a time
+    cell = load_cell(_shelves_with(tmp_path, overlap_motions=True), require_geometry=True)
+    assert cell.planner.overlap_motions is True and cell.digest() == shipped.digest()
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_with(tmp_path, overlap_motions="sometimes"), require_geometry=True)
+    assert info.value.name == "planner.overlap_motions" and "true or false" in str(info.value)
+
+
 @pytest.mark.parametrize("name,value,fragment", [
     ("refine_factor", -1.0, "must be >= 0.0"),
     ("refine_factor", 500.0, "must be <= 100.0"),

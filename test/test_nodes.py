@@ -219,3 +219,10 @@ def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(sessi
     assert first["success"] and first["refinements"] == 0
     assert first["found_path_duration"] == pytest.approx(refined["first_path_duration"])
     assert refined["found_path_duration"] <= refined["first_path_duration"] + 1e-9
+    # planner.overlap_motions true: the same plan, executed with overlapping arm motions
+    assert params["overlap"] == {"ok": True, "reason": ""}, params
+    overlapped = results["overlapped"]
+    assert overlapped["success"] and overlapped["transitions"] == first["transitions"]
+    assert overlapped["found_path_duration"] == pytest.approx(first["found_path_duration"])
+    assert overlapped["duration"] < first["duration"] - 0.1
+    assert any("sets off" in c for c in overlapped["comments"]), overlapped["comments"]

@@ -13,14 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gmam_planner.automaton import build_automaton
-from gmam_planner.cell import load_cell
 from gmam_planner.geometry import Pose
 from gmam_planner.plan_check import check_trajectory
 from gmam_planner.planner import Planner, PlanningRequest, Status
-from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
-from gmam_planner.workcell import Workcell
+
+from conftest import shelves_planning
 
 ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 40.0
@@ -28,10 +26,7 @@ TIMEOUT = 40.0
 
 @pytest.fixture(scope="module")
 def setup():
-    cell = load_cell(ROOT / "config" / "shelves.yaml", require_geometry=True)
-    artifacts, _ = preprocess(cell, progress=False)
-    wc = Workcell(cell)
-    automaton = build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h)
+    cell, wc, artifacts, automaton = shelves_planning()
     planner = Planner(cell, wc, automaton, artifacts)
     queries = random_queries(cell, wc, 2, seed=3)
     yield cell, wc, artifacts, planner, queries

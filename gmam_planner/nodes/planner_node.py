@@ -43,7 +43,8 @@ _INPUTS = {"automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (Artifacts
 # query-time settings a running node takes on at once (`ros2 param set`); the rest of the cell
 # is read at start-up
 RUNTIME_PARAMETERS = ("planner.timeout", "planner.goal_tolerance", "planner.bag_dir", "planner.velocity_scaling",
-                      "planner.max_acceleration", "planner.gripper_time", "planner.refine_factor")
+                      "planner.max_acceleration", "planner.gripper_time", "planner.refine_factor",
+                      "planner.overlap_motions")
 
 
 class PlannerNode(Node):

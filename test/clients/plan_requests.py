@@ -124,7 +124,16 @@ def main() -> int:
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
     results["first_only"] = {"success": res.success, "refinements": res.statistics.refinements,
                              "found_path_duration": res.statistics.found_path_duration,
-                             "first_path_duration": res.statistics.first_path_duration}
+                             "first_path_duration": res.statistics.first_path_duration,
+                             "transitions": [(t.kind, list(t.arms)) for t in res.transitions],
+                             "duration": plan_from_response(res).trajectory.duration if res.success else 0.0}
+    # overlap_motions: the same plan, the next arm setting off before the last one stops
+    results["params"]["overlap"] = set_parameter(node, "planner_node", "planner.overlap_motions", True)
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
+    results["overlapped"] = {"success": res.success, "found_path_duration": res.statistics.found_path_duration,
+                             "transitions": [(t.kind, list(t.arms)) for t in res.transitions],
+                             "comments": [t.comment for t in res.transitions],
+                             "duration": plan_from_response(res).trajectory.duration if res.success else 0.0}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}
