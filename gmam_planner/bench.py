@@ -454,6 +454,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         "via_service": config.via_service, "checked": config.check,
         **({"check_resolution": config.check_resolution} if config.check else {}),
         "refine_factor": cell.planner.refine_factor,
+        "overlap_motions": cell.planner.overlap_motions,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
                      "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
                      "python": platform.python_version()},
@@ -570,6 +571,13 @@ def _refine_note(meta: dict) -> str:
             f"for a cheaper one (`planner.refine_factor` {factor:g}; not in the paper).")
 
 
+def _overlap_note(meta: dict) -> str:
+    if not meta.get("overlap_motions"):
+        return ""
+    return (" Every method's plans are executed with overlapping arm motions (`planner.overlap_motions`; "
+            "not in the paper): the path durations are those of the overlapped trajectories.")
+
+
 def _paper_method(m: str, methods: Sequence[str]) -> str:
     """Which of the paper's columns goes beside method ``m``: its own, or, for the online
     Random-MMP when the run has no ``random_mmp``, the paper's Random-MMP."""
@@ -599,7 +607,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
              + ("through the ROS service" if meta.get("via_service") else f"{meta['jobs']} worker process(es)") + ".",
              "", "Laid out like Fig. 12 of Dobson & Bekris (IROS 2015). As in the paper, the means are over the "
              "queries solved by all methods; the timeout rate is over all queries."
-             + _refine_note(meta), "",
+             + _refine_note(meta) + _overlap_note(meta), "",
              f"Queries solved by all methods: {summary[methods[0]]['solved_by_all']} of {meta['queries']}.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     any_method = summary[methods[0]]
@@ -635,7 +643,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
     if paper:
         lines += ["", f"The paper's numbers are for 350+ experiments with a {PAPER_TIMEOUT / 60:g} min timeout; "
                       f"path quality is the duration of the solution path."]
-    lines += profile_markdown(summary, methods, METHOD_LABELS)
+    lines += profile_markdown(summary, methods, METHOD_LABELS, overlapped=bool(meta.get("overlap_motions")))
     if plots:
         lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     v, mc = meta["versions"], meta["machine"]

@@ -61,16 +61,19 @@ def ratio_parts(mine: Mapping, other: Mapping) -> dict | None:
 
 
 def profile_markdown(summary: Mapping[str, Mapping], methods: Sequence[str], labels: Mapping[str, str],
-                     reference: str = "gmam") -> list[str]:
+                     reference: str = "gmam", overlapped: bool = False) -> list[str]:
     """The summary.md section: a table of ``mean_stages`` per method, then, for each other
-    method, its path ratio over ``reference``'s split into its parts.  [] without stages."""
+    method, its path ratio over ``reference``'s split into its parts.  [] without stages.
+    ``overlapped``: the plans' stages overlap in time (planner.overlap_motions)."""
     have = [m for m in methods if summary[m].get("mean_stages")]
     if not have:
         return []
     kinds = list(dict.fromkeys(k for m in have for k in summary[m]["mean_stages"]))
     lines = ["", "## Where the path time goes", "",
              "Per plan, over the queries solved by all methods: how many transitions of each kind, "
-             "and their seconds together.", "",
+             "and their seconds together."
+             + (" The stages overlap in time (`planner.overlap_motions`), so their seconds add up to more "
+                "than the path." if overlapped else ""), "",
              "| Transition kind | " + " | ".join(labels[m] for m in have) + " |", "|---|" + "---|" * len(have)]
     for k in kinds:
         cells = []

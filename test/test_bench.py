@@ -155,6 +155,7 @@ def test_results_schema(small):
     assert all(meta["versions"].values())
     assert {"platform", "cpu_model", "cores", "memory_bytes"} <= set(meta["machine"])
     assert meta["command"].startswith("gmam bench") and meta["wall_time"] > 0
+    assert meta["refine_factor"] == 3.0 and meta["overlap_motions"] is False  # the cell's planner settings
     warm = meta["warm_cache"]  # filled once by the parent, loaded by the workers before timing
     assert warm["used"] is True and warm["time"] >= 0 and warm["counts"]["ik"] > 0
     assert Path(warm["manifest"]).is_file() and Path(warm["manifest"]).parent == params.parent / "cache"

@@ -62,5 +62,8 @@ def test_the_summary_section_shows_every_kind_and_the_split():
     assert "| shortest plan | 4.00 s | 10.00 s |" in md
     assert "Random-MMP over G_MAM search: mean path 1.67x = 1.29x the transitions x 1.30x" in md
     assert "as short as its shortest (4.00 s), the ratio would be 2.50x" in md
+    assert "stages overlap" not in md
+    overlapped = "\n".join(profile_markdown(s, ["gmam", "random_mmp"], METHOD_LABELS, overlapped=True))
+    assert "The stages overlap in time (`planner.overlap_motions`)" in overlapped
     no_stages = summarize([{k: v for k, v in r.items() if k != "stages"} for r in ROWS], ["gmam"])
     assert profile_markdown(no_stages, ["gmam"], METHOD_LABELS) == []
