@@ -27,9 +27,12 @@ import numpy as np
 from .geometry import Pose
 from .timing import MotionSegment, piece_durations, time_segments, workcell_vmax
 
-# A segment may start at k / CANDIDATES of the segment before it (k = 0 .. CANDIDATES - 1), the
-# earliest that passes the check; the coarse check rejects most candidates cheaply.
+# A segment may start at k / CANDIDATES of the segment before it (k = 0 .. CANDIDATES - 1): the
+# earliest that passes the check, then halfway to the start before it if that passes too.  The
+# coarse check rejects most candidates cheaply.  (Shelves, first 12 queries of seed 0: mean
+# path 7.19 s with no halving, 7.08 s with one, 7.02 s with two; 0.10, 0.14 and 0.18 s per plan.)
 CANDIDATES = 6
+BISECTIONS = 1  # then try halfway to the start before the first that passed
 COARSE_RESOLUTION = 0.05  # rad, the search's own step
 TIME_EPS = 1e-9  # s, waypoint times closer than this are one point
 SAME = 1e-9  # m and rad: poses and configurations this close are the same
@@ -46,23 +49,35 @@ class Block:
     object_pose: Pose | None
     moved: set[int]  # column indices that change
     members: list[tuple[int, float, float]] = field(default_factory=list)  # (input index, start, end)
+    # when a carry joins a motion around the object at rest: the time the carrier sets off.
+    # Until then the object keeps its resting pose (carried FK agrees with it only to the IK
+    # tolerance, and at a handoff the arm that held it there has just let go)
+    carry_from: float | None = None
+    resting: Pose | None = None  # the object's pose before carry_from
 
     @property
     def duration(self) -> float:
         return float(self.times[-1])
 
-    def segment(self) -> MotionSegment:
-        return MotionSegment(self.positions, dict(self.holding), self.object_pose)
+    def pieces(self) -> list[tuple[MotionSegment, np.ndarray]]:
+        """The block as segments (two when the object stands still, then is carried), each with the
+        block times of its waypoints."""
+        if self.carry_from is None or self.carry_from <= TIME_EPS:
+            return [(MotionSegment(self.positions, dict(self.holding), self.object_pose), self.times)]
+        k = int(np.argmin(np.abs(self.times - self.carry_from)))
+        return [(MotionSegment(self.positions[:k + 1], dict(self.holding), self.resting), self.times[:k + 1]),
+                (MotionSegment(self.positions[k:], dict(self.holding), None), self.times[k:])]
 
 
 @dataclass
 class Overlapped:
-    """The joined segments, and for every input segment ``spans[i]`` = (joined segment index,
-    waypoint index where it starts, where it ends) and ``leads[i]`` = seconds (paper timing) it
-    starts before the segment it overlaps ends (0 when it does not)."""
+    """The joined segments, and for every input segment ``spans[i]`` = (the output segment it
+    starts in, the waypoint there, the output segment it ends in, the waypoint there) and
+    ``leads[i]`` = seconds (paper timing) it starts before the segment it overlaps ends (0 when
+    it does not)."""
 
     segments: list[MotionSegment]
-    spans: list[tuple[int, int, int]]
+    spans: list[tuple[int, int, int, int]]
     leads: list[float]
 
     @property
@@ -110,8 +125,11 @@ def _join(block: Block, seg: MotionSegment, seg_times: np.ndarray, moved: set[in
     cols = sorted(moved)
     pos[:, cols] = _interp(seg_times, seg.positions[:, cols], at - tau)
     obj = None if block.object_pose is None or seg.object_pose is None else block.object_pose
+    carry_from, resting = block.carry_from, block.resting
+    if block.object_pose is not None and seg.object_pose is None:
+        carry_from, resting = tau, block.object_pose
     return Block(pos, at, dict(block.holding), obj, block.moved | moved,
-                 block.members + [(index, tau, tau + float(seg_times[-1]))])
+                 block.members + [(index, tau, tau + float(seg_times[-1]))], carry_from, resting)
 
 
 def _endpoint(seg: MotionSegment, last: bool) -> MotionSegment:
@@ -121,7 +139,7 @@ def _endpoint(seg: MotionSegment, last: bool) -> MotionSegment:
 def _valid(wc, block: Block, before: MotionSegment | None, after: MotionSegment | None,
            resolution: float) -> bool:
     from .plan_check import trajectory_collisions
-    parts = ([_endpoint(before, True)] if before is not None else []) + [block.segment()] + \
+    parts = ([_endpoint(before, True)] if before is not None else []) + [p for p, _ in block.pieces()] + \
         ([_endpoint(after, False)] if after is not None else [])
     tr = time_segments(wc, parts)
     return not trajectory_collisions(wc, tr, COARSE_RESOLUTION) and not trajectory_collisions(wc, tr, resolution)
@@ -133,6 +151,32 @@ def _consistent(block: Block, seg: MotionSegment, moved: set[int]) -> bool:
     mine, theirs = sorted(moved), sorted(block.moved)
     return bool(np.allclose(block.positions[:, mine], seg.positions[0, mine], atol=1e-9)) and \
         bool(np.allclose(seg.positions[:, theirs], block.positions[-1, theirs], atol=1e-9))
+
+
+def _earliest(wc, block: Block, seg: MotionSegment, times: np.ndarray, moved: set[int], index: int,
+              before: MotionSegment | None, after: MotionSegment | None, resolution: float,
+              candidates: int) -> tuple[Block, float] | None:
+    """``seg`` joined to ``block`` at the earliest start that passes (see CANDIDATES), and how
+    long before the block's end it starts; None when only the sequential order does."""
+    def attempt(tau: float) -> Block | None:
+        trial = _join(block, seg, times, moved, tau, index)
+        return trial if _valid(wc, trial, before, after, resolution) else None
+
+    step = block.duration / candidates
+    for k in range(candidates):
+        joined = attempt(k * step)
+        if joined is None:
+            continue
+        late, early = k * step, (k - 1) * step  # the first start that passed, the last that failed
+        for _ in range(BISECTIONS if k else 0):
+            mid = 0.5 * (early + late)
+            trial = attempt(mid)
+            if trial is not None:
+                joined, late = trial, mid
+            else:
+                early = mid
+        return joined, block.duration - late
+    return None
 
 
 def overlap_segments(wc, segments: Sequence[MotionSegment], resolution: float,
@@ -153,32 +197,32 @@ def overlap_segments(wc, segments: Sequence[MotionSegment], resolution: float,
         times = _times(seg.positions, vmax)
         moved = _moved(seg.positions)
         if block is not None and _compatible(block, seg, moved) and _consistent(block, seg, moved):
-            before = blocks[-1].segment() if blocks else None
+            before = blocks[-1].pieces()[-1][0] if blocks else None
             after = segments[i + 1] if i + 1 < len(segments) else None
-            joined = None
-            for k in range(candidates):
-                tau = block.duration * k / candidates
-                trial = _join(block, seg, times, moved, tau, i)
-                if _valid(wc, trial, before, after, resolution):
-                    joined, leads[i] = trial, block.duration - tau
-                    break
-            if joined is not None:
-                block = joined
+            found = _earliest(wc, block, seg, times, moved, i, before, after, resolution, candidates)
+            if found is not None:
+                block, leads[i] = found
                 continue
         if block is not None:
             blocks.append(block)
         block = start(i, seg, times, moved)
     if block is not None:
         blocks.append(block)
-    spans: list[tuple[int, int, int]] = [(0, 0, 0)] * len(segments)
-    for b, blk in enumerate(blocks):
-        for i, t0, t1 in blk.members:
-            lo = int(np.argmin(np.abs(blk.times - t0)))
-            hi = int(np.argmin(np.abs(blk.times - t1)))
-            spans[i] = (b, lo, hi)
     if all(len(b.members) == 1 for b in blocks):
-        return Overlapped(list(segments), spans, leads)
-    return Overlapped([b.segment() for b in blocks], spans, leads)
+        return Overlapped(list(segments), [(i, 0, i, len(seg.positions) - 1) for i, seg in enumerate(segments)], leads)
+    out: list[MotionSegment] = []
+    spans: list[tuple[int, int, int, int]] = [(0, 0, 0, 0)] * len(segments)
+    for blk in blocks:
+        pieces = blk.pieces()
+        first = len(out)
+        out.extend(p for p, _ in pieces)
+        for i, t0, t1 in blk.members:
+            # a member starts in the piece its start lies in, and ends in the piece its end does
+            a = next(k for k, (_, t) in enumerate(pieces) if t0 < t[-1] - TIME_EPS or k == len(pieces) - 1)
+            b = next(k for k, (_, t) in enumerate(pieces) if t1 <= t[-1] + TIME_EPS)
+            spans[i] = (first + a, int(np.argmin(np.abs(pieces[a][1] - t0))),
+                        first + b, int(np.argmin(np.abs(pieces[b][1] - t1))))
+    return Overlapped(out, spans, leads)
 
 
 __all__ = ["CANDIDATES", "Overlapped", "overlap_segments"]

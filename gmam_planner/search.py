@@ -205,9 +205,9 @@ def _overlapped_plan(ex: Expander, steps: list, segments: list, lead: int, trans
                                                                                                 ex.vmax_all)
 
     def at(i: int, first: bool) -> float:
-        b, lo, hi = joined.spans[i]
+        a, lo, b, hi = joined.spans[i]
         if first:
-            return (ends[b - 1] if b else 0.0) if lo == 0 else float(times[b][lo])
+            return (ends[a - 1] if a else 0.0) if lo == 0 else float(times[a][lo])
         return ends[b] if hi == len(times[b]) - 1 else float(times[b][hi])
 
     i = lead

@@ -101,7 +101,7 @@ def test_two_free_motions_of_different_arms_start_together(setup):
     vmax = workcell_vmax(wc, list(wc.arms))
     both = path_duration(joined.segments[0].positions, vmax)
     assert both == pytest.approx(max(path_duration(a.positions, vmax), path_duration(b.positions, vmax)))
-    assert joined.spans == [(0, 0, len(joined.segments[0].positions) - 1)] * 2  # both start at once
+    assert joined.spans == [(0, 0, 0, len(joined.segments[0].positions) - 1)] * 2  # both start at once
 
 
 def test_one_arms_motions_and_a_change_of_holders_keep_their_order(setup):
