@@ -11,7 +11,7 @@ time, not the plan's transitions or their costs.
 
 What may overlap: consecutive segments that move different arms while the same arms hold the
 object with the same grasps (no grasp or release between them: those keep their order).  Where
-one of them carries the object, it moves with its carrier throughout.  Every start time is
+one of them carries the object, it stays where it is until the carrier sets off.  Every start time is
 checked the way ``gmam check`` checks the trajectory (:func:`gmam_planner.plan_check.
 trajectory_collisions`), at ``planner.check_resolution``, together with the points on either
 side of the joined segment (so a grasp's contact is allowed where the trajectory allows it);
