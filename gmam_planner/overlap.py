@@ -106,7 +106,6 @@ def _compatible(block: Block, seg: MotionSegment, moved: set[int]) -> bool:
         return False
     if block.object_pose is not None and seg.object_pose is not None:
         return _same_pose(block.object_pose, seg.object_pose)
-    # each keeps the other's moving joints where it found them (it was planned that way)
     return True
 
 

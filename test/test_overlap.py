@@ -72,6 +72,10 @@ def test_stages_may_overlap_and_say_so(plans):
     assert all(x.start_time <= y.start_time for x, y in zip(stages[:-1], stages[1:]))
     assert stages[0].start_time == 0.0 and stages[-1].end_time == pytest.approx(overlapped.plan.trajectory.duration)
     assert any("sets off" in s.comment for s in stages), [s.comment for s in stages]
+    # after the handoff the giver retreats home while the receiver already carries the object on
+    # (the object stays still until the carrier sets off)
+    after_handoff = [s for s in stages if s.kind == "transfer" and "release" in s.comment]
+    assert after_handoff and all("sets off" in s.comment for s in after_handoff), [s.comment for s in stages]
 
 
 def test_overlapping_is_deterministic(plans):
