@@ -135,11 +135,29 @@ def _endpoint(seg: MotionSegment, last: bool) -> MotionSegment:
     return MotionSegment(seg.positions[-1:] if last else seg.positions[:1], dict(seg.holding), seg.object_pose)
 
 
+def _from(pieces: list[tuple[MotionSegment, np.ndarray]], since: float) -> list[MotionSegment]:
+    """The pieces from their last waypoint before ``since`` on."""
+    out = []
+    for seg, times in pieces:
+        if times[-1] < since - TIME_EPS:
+            continue
+        j = max(0, int(np.searchsorted(times, since - TIME_EPS)) - 1)
+        out.append(MotionSegment(seg.positions[j:], dict(seg.holding), seg.object_pose))
+    return out
+
+
 def _valid(wc, block: Block, before: MotionSegment | None, after: MotionSegment | None,
-           resolution: float) -> bool:
+           resolution: float, since: float = 0.0) -> bool:
+    """``block`` passes the check with the points on either side.  With ``since`` > 0 only from
+    its last waypoint before that time on: the waypoints before it are those of the block (or
+    segment) it was joined to, which passed the same check (or the search's verification) at the
+    same samples."""
     from .plan_check import trajectory_collisions
-    parts = ([_endpoint(before, True)] if before is not None else []) + [p for p, _ in block.pieces()] + \
-        ([_endpoint(after, False)] if after is not None else [])
+    if since > TIME_EPS:
+        parts = _from(block.pieces(), since)
+    else:
+        parts = ([_endpoint(before, True)] if before is not None else []) + [p for p, _ in block.pieces()]
+    parts += [_endpoint(after, False)] if after is not None else []
     tr = time_segments(wc, parts)
     return not trajectory_collisions(wc, tr, COARSE_RESOLUTION) and not trajectory_collisions(wc, tr, resolution)
 
@@ -159,7 +177,7 @@ def _earliest(wc, block: Block, seg: MotionSegment, times: np.ndarray, moved: se
     long before the block's end it starts; None when only the sequential order does."""
     def attempt(tau: float) -> Block | None:
         trial = _join(block, seg, times, moved, tau, index)
-        return trial if _valid(wc, trial, before, after, resolution) else None
+        return trial if _valid(wc, trial, before, after, resolution, since=tau) else None
 
     step = block.duration / candidates
     for k in range(candidates):
