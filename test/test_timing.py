@@ -47,6 +47,26 @@ def test_duration_formula_and_velocity_limits():
     assert np.allclose(traj.positions[0], w[0]) and np.allclose(traj.positions[-1], w[-1])
 
 
+def test_point_times_give_every_waypoints_time_in_the_trajectory():
+    rng = np.random.default_rng(5)
+    first, second = _random_waypoints(rng, 4), _random_waypoints(rng, 3)
+    second[0] = first[-1]  # consecutive segments share their boundary point
+    segments = [MotionSegment(first, {}, Pose.of((1, 0, 1))), MotionSegment(second, {}, Pose.of((1, 0, 1)))]
+    times: list[np.ndarray] = []
+    ends: list[float] = []
+    traj = time_parameterize(segments, ARMS, NAMES, VMAX, segment_ends=ends, point_times=times)
+    expected_first = np.concatenate([[0.0], np.cumsum(piece_durations(first, VMAX))])
+    expected_second = expected_first[-1] + np.concatenate([[0.0], np.cumsum(piece_durations(second, VMAX))])
+    np.testing.assert_allclose(times[0], expected_first)
+    np.testing.assert_allclose(times[1], expected_second)
+    assert times[1][-1] == pytest.approx(traj.duration) and ends == [times[0][-1], times[1][-1]]
+    # each of those times is a trajectory point at that waypoint
+    for waypoints, ts in ((first, times[0]), (second, times[1])):
+        for q, t in zip(waypoints, ts):
+            k = int(np.argmin(np.abs(traj.times - t)))
+            np.testing.assert_allclose(traj.positions[k], q, atol=1e-12)
+
+
 def test_segments_in_sequence_with_object_and_holder():
     a = np.zeros(14)
     b = a.copy()
