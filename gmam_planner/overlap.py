@@ -27,8 +27,9 @@ import numpy as np
 from .geometry import Pose
 from .timing import MotionSegment, piece_durations, time_segments, workcell_vmax
 
-# A segment may start at k / CANDIDATES of the segment before it (k = 0 .. CANDIDATES - 1): the
-# earliest that passes the check, then halfway to the start before it if that passes too.  The
+# A segment may start at k / CANDIDATES of the way from the start of the segment before it to
+# the end of the block (k = 0 .. CANDIDATES - 1): the earliest that passes the check, then
+# halfway to the start before it if that passes too.  The
 # coarse check rejects most candidates cheaply.  (Shelves, first 12 queries of seed 0: mean
 # path 7.19 s with no halving, 7.08 s with one, 7.02 s with two; 0.10, 0.14 and 0.18 s per plan.)
 CANDIDATES = 6
@@ -179,12 +180,14 @@ def _earliest(wc, block: Block, seg: MotionSegment, times: np.ndarray, moved: se
         trial = _join(block, seg, times, moved, tau, index)
         return trial if _valid(wc, trial, before, after, resolution, since=tau) else None
 
-    step = block.duration / candidates
+    # never before the motion before it sets off: the arms start in the plan's order
+    first = block.members[-1][1]
+    step = (block.duration - first) / candidates
     for k in range(candidates):
-        joined = attempt(k * step)
+        joined = attempt(first + k * step)
         if joined is None:
             continue
-        late, early = k * step, (k - 1) * step  # the first start that passed, the last that failed
+        late, early = first + k * step, first + (k - 1) * step  # the first start that passed, the last that failed
         for _ in range(BISECTIONS if k else 0):
             mid = 0.5 * (early + late)
             trial = attempt(mid)

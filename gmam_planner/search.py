@@ -213,7 +213,9 @@ def _overlapped_plan(ex: Expander, steps: list, segments: list, lead: int, trans
     i = lead
     for tr, stage in zip((tr for _, tr in steps), transitions):
         first, i = i, i + len(tr.segments)
-        stage.start_time, stage.end_time = at(first, True), at(i - 1, False)
+        # its motions can end out of order: one that set off early may finish before the last
+        stage.start_time = min(at(j, True) for j in range(first, i))
+        stage.end_time = max(at(j, False) for j in range(first, i))
         early = max(joined.leads[first:i], default=0.0)
         if early > 0.0:
             stage.comment = f"{stage.comment}; an arm sets off {early:.2f} s before the motion before it ends".lstrip("; ")

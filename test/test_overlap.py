@@ -78,6 +78,24 @@ def test_stages_may_overlap_and_say_so(plans):
     assert after_handoff and all("sets off" in s.comment for s in after_handoff), [s.comment for s in stages]
 
 
+def test_arms_away_from_home_go_home_together_and_the_stage_ends_when_the_last_is_there(setup):
+    cell, wc, artifacts, _, start, goal = setup
+    away = {"left": artifacts.home["left"] + np.array([-0.4, 0.2, 0.3, 0.5, 0.2, 0.1, 0.0]),
+            "right": artifacts.home["right"] + np.array([0.3, -0.2, 0.2, 0.3, 0.0, 0.0, 0.0])}
+    names = [n for a in cell.arms for n in wc.joint_names(a)]
+    positions = [float(v) for a in cell.arms for v in away[a]]
+    result = _planner(setup, overlap_motions=True).plan(
+        PlanningRequest(start, goal, 0.0, "gmam", 40.0, 3, names, positions))
+    wc.cell = cell
+    assert result.status == Status.SUCCESS, result.message
+    tr, stages = result.plan.trajectory, result.plan.transitions
+    assert "to home from the request's start_state" in stages[0].comment and "sets off" in stages[0].comment
+    home = np.concatenate([artifacts.home[a] for a in cell.arms])
+    both_home = int(np.argmax(np.all(np.abs(tr.positions - home) < 1e-9, axis=1)))
+    assert stages[0].end_time == pytest.approx(tr.times[both_home]) == pytest.approx(stages[1].start_time)
+    assert not check_trajectory(wc, tr, away, start, goal, cell.planner.goal_tolerance, cell.planner.check_resolution)
+
+
 def test_overlapping_is_deterministic(plans):
     _, overlapped, again = plans
     np.testing.assert_array_equal(overlapped.plan.trajectory.positions, again.plan.trajectory.positions)
