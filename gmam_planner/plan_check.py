@@ -57,8 +57,7 @@ def check_trajectory(workcell, trajectory: Trajectory, start_configs: Mapping[st
     problems: list[str] = []
     if len(tr.times) == 0:
         return ["the trajectory has no points"]
-    dof = len(wc.joint_names(arms[0]))
-    cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
+    cols = _arm_columns(wc)
     names = workcell_joint_names(wc, arms)
     if list(tr.joint_names) != names:
         return [f"its joints are not the cell's: {mismatch(list(tr.joint_names), names)}"]
@@ -100,10 +99,13 @@ def trajectory_collisions(workcell, trajectory: Trajectory, resolution: float = 
     """The collision part of :func:`check_trajectory` alone (its first colliding interval, or
     nothing), for a piece of a trajectory: :mod:`gmam_planner.overlap` checks its candidates
     with it."""
-    arms = list(workcell.arms)
-    dof = len(workcell.joint_names(arms[0]))
-    cols = {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(arms)}
-    return _collisions(workcell, trajectory, arms, cols, resolution)
+    return _collisions(workcell, trajectory, list(workcell.arms), _arm_columns(workcell), resolution)
+
+
+def _arm_columns(workcell) -> dict[str, slice]:
+    """Each arm's columns of a trajectory's positions (arms in cell order, all with one dof)."""
+    dof = len(workcell.joint_names(workcell.arms[0]))
+    return {a: slice(i * dof, (i + 1) * dof) for i, a in enumerate(workcell.arms)}
 
 
 def mismatch(got: list[str], expected: list[str]) -> str:
