@@ -29,9 +29,9 @@ from .timing import MotionSegment, piece_durations, time_segments, workcell_vmax
 
 # A segment may start at k / CANDIDATES of the way from the start of the segment before it to
 # the end of the block (k = 0 .. CANDIDATES - 1): the earliest that passes the check, then
-# halfway to the start before it if that passes too.  The
-# coarse check rejects most candidates cheaply.  (Shelves, first 12 queries of seed 0: mean
-# path 7.19 s with no halving, 7.08 s with one, 7.02 s with two; 0.10, 0.14 and 0.18 s per plan.)
+# halfway to the start before it if that passes too.  The coarse check rejects most candidates
+# cheaply.  (Shelves, first 12 queries of seed 0, the code of 9288cab with BISECTIONS 0, 1, 2:
+# mean path 7.19, 7.08 and 7.02 s at 0.10, 0.14 and 0.18 s per plan; a one-off measurement.)
 CANDIDATES = 6
 BISECTIONS = 1  # then try halfway to the start before the first that passed
 COARSE_RESOLUTION = 0.05  # rad, the search's own step
