@@ -21,6 +21,7 @@ ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 MAX_JOBS = 64  # preprocessing.jobs and gmam preprocess --jobs
 MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mistake
+MAX_CLEARANCE = 0.1  # m, collision.clearance: more would leave no room in a shelf
 # rad per joint, planner.check_resolution: the step every returned plan is collision-checked at
 # (gmam check's too); no coarser than the search's own 0.05, no finer than 0.1 mm of hand travel
 CHECK_RESOLUTION = 0.01
@@ -113,6 +114,8 @@ class Cell:
     other_surfaces: tuple[str, ...] = ()
     preprocessing: PreprocessingParams = PreprocessingParams()
     planner: PlannerParams = PlannerParams()
+    # m: every robot link keeps this distance from every obstacle box (0 = contact allowed)
+    clearance: float = 0.0
     params: Params = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -322,7 +325,7 @@ def _parse_max_acceleration(params: Params) -> tuple[float, ...] | None:
 def known_names(arms: tuple[str, ...], robots: tuple[str, ...], obstacles: tuple[str, ...]) -> list[str]:
     """Every parameter name a cell with these arms, robots and obstacles may set."""
     names = ["cell.name", "arms", "k", "sig_s", "sig_h", "robots", "obstacles", "object.size",
-             "object.mass", "surfaces.start", "surfaces.goal", "surfaces.other"]
+             "object.mass", "surfaces.start", "surfaces.goal", "surfaces.other", "collision.clearance"]
     names += [f"preprocessing.{f.name}" for f in fields(PreprocessingParams)]
     names += [f"planner.{f.name}" for f in fields(PlannerParams)]
     names += [f"robot.{r}.{key}" for r in robots for key in ("model", "base")]
@@ -378,7 +381,8 @@ def cell_from_params(params: Params, require_geometry: bool = False) -> Cell:
         _parse_surfaces(params, "start", obstacles, True),
         _parse_surfaces(params, "goal", obstacles, True),
         _parse_surfaces(params, "other", obstacles, False),
-        _parse_preprocessing(params), _parse_planner(params), params=dict(params),
+        _parse_preprocessing(params), _parse_planner(params),
+        get_float(params, "collision.clearance", 0.0, lo=0.0, hi=MAX_CLEARANCE), params=dict(params),
     )
 
 

@@ -35,6 +35,13 @@ mode, where only its pairs with itself and the static parts are computed.  Bulle
 masks only when a broadphase pair is created, so every switch re-creates the pairs (robots
 and object teleported away for one collision pass, about the cost of 20 checks).
 
+With ``collision.clearance`` c > 0 every obstacle box also has an invisible shadow, the box
+grown by c on every side (at its edges and corners up to sqrt(3) c from the box): the arms are
+checked against the shadows (bit 3+n) and the object against the boxes themselves (bit 2+n),
+so every robot link keeps c from every obstacle while the object rests and is carried as
+without clearance.  pybullet's default filter pairs two bodies when either one's group meets
+the other's mask, hence the bits of their own.
+
 A contact counts when its signed distance is below ``-CONTACT_TOLERANCE`` (0.1 mm), so
 touching at exactly zero distance (and the 2 mm gap under a stable pose) is free.
 
@@ -67,6 +74,9 @@ from .geometry import Pose, yaw_quat
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
 CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
 CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-contacts (default 0.02)
+# collider classes of the filter modes besides the owners (-1 static, i arm, -2 object): with
+# collision.clearance, the obstacle boxes (object only) and their grown shadows (arms only)
+SHADOWED, SHADOWS = -4, -5
 HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
 MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used
 # Joint damping for IK along short Cartesian lines (each solve seeded by the previous point).
@@ -197,6 +207,10 @@ class Workcell:
         n = len(self.arms)
         self._static_bit = 1
         self._object_bit = 1 << (1 + n)
+        # collision.clearance: bits of their own for the obstacle boxes and their shadows, since
+        # pybullet's default filter pairs two bodies when EITHER one's group meets the other's mask
+        self._obstacle_bit = 1 << (2 + n)
+        self._shadow_bit = 1 << (3 + n)
         all_arms = sum(1 << (1 + i) for i in range(n))
         self._all_arms_bits = all_arms
         # (body, link) -> owner: -1 static, i arm index, -2 object
@@ -279,6 +293,17 @@ class Workcell:
             pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
             self._obstacle_bodies[box.name] = body
             self._owner[(body, -1)] = -1
+        # collision.clearance: the arms meet each box grown by the clearance on every side (an
+        # invisible shadow), the object meets the box itself, so a resting or carried object
+        # may come as close to a surface as it does without clearance
+        self.clearance = float(cell.clearance)
+        self._shadow_bodies: dict[int, str] = {}
+        if self.clearance > 0.0:
+            for box in cell.obstacles:
+                body = self._make_box([s + 2.0 * self.clearance for s in box.size], None, mass=0.0)
+                pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
+                self._shadow_bodies[body] = box.name
+                self._owner[(body, -1)] = -1
         # object
         assert cell.obj is not None
         self._object = self._make_box(cell.obj.size, (0.95, 0.55, 0.1, 1.0), mass=0.0)
@@ -288,6 +313,10 @@ class Workcell:
         for key, owner in self._owner.items():
             if key[0] in self._robot_bodies.values() and (key[1] == -1 or not pb.getCollisionShapeData(*key)):
                 continue  # links without collision geometry; the roots (their proxies stand in)
+            if key[0] in self._shadow_bodies:
+                owner = SHADOWS
+            elif self._shadow_bodies and key[0] in self._obstacle_bodies.values():
+                owner = SHADOWED
             self._colliders.setdefault(owner, []).append(key)
         self._mode: int | None = None
         self._filter_state: dict[int, tuple[int, int]] = {}
@@ -372,10 +401,12 @@ class Workcell:
         return out
 
     def _make_box(self, size, color, mass: float) -> int:
+        """A box body; ``color`` None makes it invisible (collision shape only)."""
         pb = self._pb
         half = [s / 2 for s in size]
         col = pb.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-        vis = pb.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(color))
+        vis = -1 if color is None else pb.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
+                                                              rgbaColor=list(color))
         return pb.createMultiBody(baseMass=mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
                                   basePosition=list(HIDDEN_POSITION))
 
@@ -578,8 +609,9 @@ class Workcell:
         """Collision filter mode: -1 = everything that moves (state_valid); i >= 0 = only
         arm i against the static parts and itself (arm_valid), every other pair is skipped.
 
-        Static parts always accept every arm and the object; a mode only changes the masks of
-        the arms and the object, and only those that differ from the current ones."""
+        Static parts always accept every arm and the object (with a clearance, the obstacle
+        boxes only the object and their shadows only the arms); a mode only changes the masks
+        of the arms and the object, and only those that differ from the current ones."""
         if mode == self._mode:
             return
         pb = self._pb
@@ -588,13 +620,18 @@ class Workcell:
         for owner, keys in self._colliders.items():
             if owner == -1:
                 group, mask = self._static_bit, all_arms | self._object_bit
+            elif owner == SHADOWS:
+                group, mask = self._shadow_bit, all_arms
+            elif owner == SHADOWED:
+                group, mask = self._obstacle_bit, self._object_bit
             elif owner == -2:
                 group = self._object_bit
-                mask = self._static_bit | all_arms if mode == -1 else 0
+                mask = self._static_bit | self._obstacle_bit | all_arms if mode == -1 else 0
             elif mode == -1:
-                group, mask = 1 << (1 + owner), self._static_bit | all_arms | self._object_bit
+                group = 1 << (1 + owner)
+                mask = self._static_bit | self._shadow_bit | all_arms | self._object_bit
             elif owner == mode:
-                group, mask = 1 << (1 + owner), self._static_bit | (1 << (1 + owner))
+                group, mask = 1 << (1 + owner), self._static_bit | self._shadow_bit | (1 << (1 + owner))
             else:
                 group, mask = 1 << (1 + owner), 0
             if current.get(owner) == (group, mask):
@@ -698,6 +735,8 @@ class Workcell:
         for n, b in self._obstacle_bodies.items():
             if b == body:
                 return f"obstacle/{n}"
+        if body in self._shadow_bodies:  # its depth counts from the clearance's outer face
+            return f"obstacle/{self._shadow_bodies[body]}+clearance"
         if body in self._proxy_names:
             return self._proxy_names[body]
         for n, b in self._robot_bodies.items():

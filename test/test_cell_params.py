@@ -216,3 +216,28 @@ def test_bad_planner_settings_name_the_parameter(tmp_path, name, value, fragment
     with pytest.raises(ParameterError) as info:
         load_cell(_shelves_with(tmp_path, **{name: value}), require_geometry=True)
     assert info.value.name == f"planner.{name}" and fragment in str(info.value)
+
+
+def _shelves_with_clearance(tmp_path, value):
+    import yaml
+    doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
+    doc["/**"]["ros__parameters"]["collision"] = {"clearance": value}
+    path = tmp_path / "shelves.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_clearance_is_off_by_default_and_part_of_the_preprocessing(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.clearance == 0.0  # the paper's model: touching is not colliding
+    cell = load_cell(_shelves_with_clearance(tmp_path, 0.01), require_geometry=True)
+    assert cell.clearance == 0.01
+    assert cell.digest() != shipped.digest()  # the roadmaps and grasps are built with it
+
+
+@pytest.mark.parametrize("value,fragment", [(-0.01, "must be >= 0.0"), (0.5, "must be <= 0.1"),
+                                            ("1cm", "expected a number")])
+def test_bad_clearance_names_the_parameter(tmp_path, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_with_clearance(tmp_path, value), require_geometry=True)
+    assert info.value.name == "collision.clearance" and fragment in str(info.value)

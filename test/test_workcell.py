@@ -1,6 +1,7 @@
 """The pybullet workcell on the real cell files (config/shelves.yaml, config/table.yaml)."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -220,6 +221,51 @@ def test_grasped_object_carried_without_false_contacts(shelves):
     # the object absent: nothing to touch
     assert shelves.state_valid({"right": q2}, None)
     shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
+
+
+def _obstacle_distance(wc: Workcell, arm: str, q) -> float:
+    """Exact least distance (m) between the arm's links at ``q`` and the cell's obstacle boxes."""
+    wc.set_config(arm, q)
+    info, best = wc._arm[arm], np.inf
+    for body in wc._obstacle_bodies.values():
+        for link in info.links:
+            for p in pybullet.getClosestPoints(info.body, body, 0.1, linkIndexA=link, physicsClientId=wc._cid):
+                best = min(best, p[8])
+    return best
+
+
+def test_clearance_keeps_the_arms_that_far_from_every_obstacle(shelves):
+    clearance = 0.02
+    padded = Workcell(dataclasses.replace(shelves.cell, clearance=clearance))
+    try:
+        rng = np.random.default_rng(3)
+        arm, info = "left", shelves._arm["left"]
+        near, far = [], []
+        while len(near) < 6 or len(far) < 6:
+            q = rng.uniform(info.lo, info.hi)
+            if not shelves.state_valid({arm: q}):
+                continue
+            d = _obstacle_distance(shelves, arm, q)
+            if d < clearance - 0.001:  # free, but within the clearance
+                near.append(q)
+                assert not padded.arm_valid(arm, q) and not padded.state_valid({arm: q})
+                assert any(p[1].endswith("+clearance") for p in padded.colliding_pairs())
+            elif d > 2.0 * clearance:  # the grown box's corners reach sqrt(3) x clearance
+                far.append(q)
+                assert padded.arm_valid(arm, q) and padded.state_valid({arm: q})
+        # the same in the arm's own filter mode, which a run of arm_valid calls switches to
+        for _ in range(2):
+            assert [padded.arm_valid(arm, q) for q in near + far] == [False] * len(near) + [True] * len(far)
+        assert padded._mode == 0
+        # the object itself keeps its own geometry: a stable pose 2 mm above a board is free
+        board = shelves.cell.obstacle("shelf_low")
+        rest = Pose.of((0.5, 1.1, board.top + STABLE_Z))
+        home = {a: padded.home(a) for a in padded.arms}
+        assert padded.state_valid(home, rest)
+        assert not padded.state_valid(home, Pose.of(rest.position - [0, 0, 0.004], rest.orientation))
+    finally:
+        padded.close()
+        shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
 
 
 def test_merged_model_agrees_with_unmerged_urdf(shelves):
