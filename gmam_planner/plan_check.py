@@ -102,6 +102,40 @@ def trajectory_collisions(workcell, trajectory: Trajectory, resolution: float = 
     return _collisions(workcell, trajectory, list(workcell.arms), _arm_columns(workcell), resolution)
 
 
+APPROACH_RANGE = 0.1  # m: closest_approach looks this far; an arm farther from every box is clear
+
+
+def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
+                     within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
+    """How close the arms come to the cell's obstacle boxes (the boxes themselves): the least
+    exact distance over the trajectory's first point and, per interval, the samples the
+    collision check looks at, as (distance m, link, obstacle, time s); None when no arm comes
+    within ``within`` m.  What a real cell's margin is judged by (``gmam check``)."""
+    wc, tr = workcell, trajectory
+    cols = _arm_columns(wc)
+    P = np.asarray(tr.positions, dtype=float)
+    best = None
+
+    def look(q: np.ndarray, t: float) -> None:
+        nonlocal best
+        wc.set_configs({a: q[cols[a]] for a in wc.arms})
+        found = wc.closest_obstacle(within)
+        if found is not None and (best is None or found[0] < best[0]):
+            best = (*found, t)
+
+    try:
+        if len(P):
+            look(P[0], float(tr.times[0]))
+        for i in range(1, len(P)):
+            samples = interval_samples(P[i - 1], P[i], resolution)
+            t0, t1 = float(tr.times[i - 1]), float(tr.times[i])
+            for s, q in enumerate(samples, 1):
+                look(q, t0 + (t1 - t0) * s / len(samples))
+    finally:
+        wc.set_configs({a: wc.home(a) for a in wc.arms})
+    return best
+
+
 def _arm_columns(workcell) -> dict[str, slice]:
     """Each arm's columns of a trajectory's positions (arms in cell order, all with one dof)."""
     dof = len(workcell.joint_names(workcell.arms[0]))
@@ -171,4 +205,4 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     return []
 
 
-__all__ = ["RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "mismatch", "trajectory_collisions"]
+__all__ = ["APPROACH_RANGE", "RESOLUTION", "check_bag", "closest_approach", "check_resolution", "check_trajectory", "mismatch", "trajectory_collisions"]

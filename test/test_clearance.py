@@ -1,22 +1,20 @@
 """collision.clearance end to end: a cell with a clearance plans, and its plan keeps it.
 
 The shipped shelves cell with ``collision.clearance: 0.01`` is preprocessed (from the artifact
-cache, else computed, about 15 s) and planned with G_MAM; the plan's every trajectory point is
-then measured with Bullet's exact distance query against the boxes themselves, beside the plan
-of the same query in the shipped cell.
+cache, else computed, about 15 s) and planned with G_MAM; every sample of its trajectory is
+then measured with Bullet's exact distances to the boxes themselves (``gmam check``'s closest
+approach), beside the plan of the same query in the shipped cell.
 """
 from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-import pybullet
 import pytest
 import yaml
 
 from conftest import CONFIG, shelves_planning
 from gmam_planner.cell import load_cell
-from gmam_planner.plan_check import check_trajectory
+from gmam_planner.plan_check import check_trajectory, closest_approach
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
@@ -38,27 +36,6 @@ def padded(tmp_path_factory):
     wc.close()
 
 
-def obstacle_distance(wc: Workcell, configs: dict[str, np.ndarray]) -> float:
-    """Least exact distance (m) between any arm's links and any obstacle box (unpadded)."""
-    wc.set_configs(configs)
-    best = np.inf
-    for arm in wc.arms:
-        info = wc._arm[arm]
-        for box in wc._obstacle_bodies.values():
-            for p in pybullet.getClosestPoints(info.body, box, 4 * CLEARANCE, physicsClientId=wc._cid):
-                if p[3] in info.links:
-                    best = min(best, p[8])
-    return best
-
-
-def closest_approach(wc: Workcell, tr) -> float:
-    """Least exact arm-obstacle distance over the trajectory's points."""
-    column = {name: i for i, name in enumerate(tr.joint_names)}
-    return min(obstacle_distance(wc, {arm: tr.positions[k, [column[n] for n in wc.cell.joint_names(arm)]]
-                                      for arm in wc.arms})
-               for k in range(len(tr.positions)))
-
-
 def test_a_plan_with_clearance_keeps_every_arm_that_far_from_every_obstacle(padded):
     cell, wc = padded
     artifacts, _ = preprocess(cell, progress=False)
@@ -71,14 +48,15 @@ def test_a_plan_with_clearance_keeps_every_arm_that_far_from_every_obstacle(padd
         plain_cell = dataclasses.replace(plain_cell, planner=cell.planner)  # refine_factor 0 too
         plain = Planner(plain_cell, plain_wc, automaton, plain_artifacts).plan(request)
         assert plain.status == Status.SUCCESS, plain.message
-        assert closest_approach(plain_wc, plain.plan.trajectory) < CLEARANCE
+        assert closest_approach(plain_wc, plain.plan.trajectory)[0] < CLEARANCE
         planner = Planner(cell, wc, automaton, artifacts)
         result = planner.plan(request)
         assert result.status == Status.SUCCESS, result.message
         tr = result.plan.trajectory
         assert not check_trajectory(wc, tr, planner.home, start, goal, cell.planner.goal_tolerance,
                                     cell.planner.check_resolution, "")
-        # 0.1 mm: the depth below which any contact is ignored, here the shadow's
-        assert closest_approach(plain_wc, tr) >= CLEARANCE - 1e-4
+        # at every sample the check looks at; 0.1 mm: the depth below which any contact is
+        # ignored, here the shadow's
+        assert closest_approach(wc, tr)[0] >= CLEARANCE - 1e-4
     finally:
         plain_wc.close()

@@ -13,7 +13,7 @@ from gmam_planner.bag import write_plan_bag
 from gmam_planner.cell import load_cell
 from gmam_planner.cli import main
 from gmam_planner.geometry import Pose
-from gmam_planner.plan_check import check_trajectory
+from gmam_planner.plan_check import APPROACH_RANGE, check_trajectory, closest_approach
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
@@ -129,9 +129,35 @@ def test_gmam_check_fails_a_recorded_plan_with_a_collision(tmp_path, planned, ca
     assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "collision between points" in out
 
 
+def test_closest_approach_is_the_least_exact_arm_obstacle_distance_at_the_checked_samples(planned):
+    cell, wc, plan, _, _ = planned
+    d, link, box, t = closest_approach(wc, plan.trajectory)
+    assert 0.0 < d < APPROACH_RANGE and box.startswith("obstacle/") and link.startswith("baxter/")
+    assert 0.0 <= t <= plan.trajectory.duration
+    # a coarser step looks at fewer samples, so it can only find the arms farther
+    assert closest_approach(wc, plan.trajectory, resolution=0.05)[0] >= d
+    assert closest_approach(wc, plan.trajectory, within=d / 2) is None
+
+
+def test_gmam_check_prints_the_closest_approach_and_fails_below_min_clearance(tmp_path, planned, capsys):
+    cell, wc, plan, _, _ = planned
+    d, link, box, t = closest_approach(wc, plan.trajectory)
+    bag = _bag(tmp_path, planned)
+    assert main(["check", str(bag), "--params", str(SHELVES)]) == 0
+    assert f"closest approach to an obstacle {d * 1000:.1f} mm ({link} to {box} at {t:.2f} s)" in \
+        capsys.readouterr().out
+    assert main(["check", str(bag), "--params", str(SHELVES), "--min-clearance", f"{d - 0.001:.4f}"]) == 0
+    capsys.readouterr()
+    assert main(["check", str(bag), "--params", str(SHELVES), "--min-clearance", f"{d + 0.001:.4f}"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "less than --min-clearance" in out
+
+
 @pytest.mark.parametrize("argv,fragment", [
     (["--params", str(CONFIG / "table.yaml")], "parameter '--params'"),
     (["--params", str(SHELVES), "--resolution", "0"], "parameter '--resolution' = 0.0"),
+    (["--params", str(SHELVES), "--min-clearance", "-0.01"], "parameter '--min-clearance' = -0.01: must be >= 0.0"),
+    (["--params", str(SHELVES), "--min-clearance", "1"], "parameter '--min-clearance' = 1.0: must be <= 0.1"),
 ])
 def test_gmam_check_names_bad_arguments(tmp_path, planned, capsys, argv, fragment):
     bag = _bag(tmp_path, planned)

@@ -12,35 +12,50 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resolution", type=float, default=None, metavar="RAD",
                    help="collision-check step in rad (default the cell's planner.check_resolution, where the "
                         "planner verified the plan)")
+    p.add_argument("--min-clearance", type=float, default=None, metavar="M",
+                   help="fail when an arm comes closer than M metres to an obstacle box (the closest "
+                        "approach is always printed; contacts count from 0.1 mm, as everywhere)")
 
 
 def run(args: argparse.Namespace) -> int:
     from .replay_cmd import bad_bag, require_bag
     bag = require_bag(args.bag)
-    from ..plan_check import check_bag, check_resolution
+    from ..plan_check import APPROACH_RANGE, check_bag, check_resolution, closest_approach
     if args.resolution is not None:
         args.resolution = check_resolution("--resolution", args.resolution)
     from ..bag import BagError
     from ..cell import load_cell
     from ..replay import CellMismatchError
-    from ..workcell import Workcell
+    from ..workcell import CONTACT_TOLERANCE, Workcell
+    if args.min_clearance is not None:
+        from ..cell import MAX_CLEARANCE
+        from ..params import get_float
+        get_float({"--min-clearance": args.min_clearance}, "--min-clearance", lo=0.0, hi=MAX_CLEARANCE)
     cell = load_cell(args.params, require_geometry=True)
     if args.resolution is None:
         args.resolution = cell.planner.check_resolution
     wc = Workcell(cell)
     try:
         problems, tr = check_bag(bag, wc, cell.planner.goal_tolerance, args.resolution)
+        approach = closest_approach(wc, tr, args.resolution)
     except CellMismatchError as exc:
         raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
     except BagError as exc:
         raise bad_bag(bag, exc) from None
     finally:
         wc.close()
+    if approach is None:
+        clearance = f"no arm comes within {APPROACH_RANGE * 1000:.0f} mm of an obstacle"
+    else:
+        d, link, box, t = approach
+        clearance = f"closest approach to an obstacle {d * 1000:.1f} mm ({link} to {box} at {t:.2f} s)"
+        if args.min_clearance is not None and d < args.min_clearance - CONTACT_TOLERANCE:
+            problems.append(f"{clearance}, less than --min-clearance {args.min_clearance * 1000:.1f} mm")
     if problems:
         print(f"FAILED: {bag}: {len(problems)} problem(s)")
         for p in problems:
             print(f"  - {p}")
         return 1
     print(f"OK: {bag}: {len(tr.times)} points, {tr.duration:.2f} s, within the joint and velocity limits, "
-          f"collision-free at {args.resolution} rad in {cell.name}")
+          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}")
     return 0
