@@ -455,6 +455,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         **({"check_resolution": config.check_resolution} if config.check else {}),
         "refine_factor": cell.planner.refine_factor,
         "overlap_motions": cell.planner.overlap_motions,
+        "clearance": cell.clearance,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
                      "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
                      "python": platform.python_version()},
@@ -578,6 +579,13 @@ def _overlap_note(meta: dict) -> str:
             "not in the paper): the path durations are those of the overlapped trajectories.")
 
 
+def _clearance_note(meta: dict) -> str:
+    if not meta.get("clearance"):
+        return ""
+    return (f" The arms keep {meta['clearance'] * 1000:g} mm from every obstacle box (`collision.clearance`; "
+            "not in the paper), and the random queries are those of that cell.")
+
+
 def _paper_method(m: str, methods: Sequence[str]) -> str:
     """Which of the paper's columns goes beside method ``m``: its own, or, for the online
     Random-MMP when the run has no ``random_mmp``, the paper's Random-MMP."""
@@ -607,7 +615,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
              + ("through the ROS service" if meta.get("via_service") else f"{meta['jobs']} worker process(es)") + ".",
              "", "Laid out like Fig. 12 of Dobson & Bekris (IROS 2015). As in the paper, the means are over the "
              "queries solved by all methods; the timeout rate is over all queries."
-             + _refine_note(meta) + _overlap_note(meta), "",
+             + _refine_note(meta) + _overlap_note(meta) + _clearance_note(meta), "",
              f"Queries solved by all methods: {summary[methods[0]]['solved_by_all']} of {meta['queries']}.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     any_method = summary[methods[0]]
