@@ -208,9 +208,10 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
                         accs.append(np.zeros(J))
                     if grasp and segment_ends:
                         segment_ends[-1] = t
-            elif holders[-1] != label and prev <= set(seg.holding):
-                # a grasp: the boundary point belongs to both; record the new holder from here on
-                holders[-1] = label
+            elif holders[-1] != label and set(seg.holding) - prev:
+                # a grasp: the boundary point belongs to both segments, so the new holder holds
+                # from it on; at a handoff the giver still does there (it lets go after it)
+                holders[-1] = holder_label(prev | set(seg.holding), arms)
         dense_times = np.empty(len(dense))
         dense_times[0] = t
         for i in range(start, len(dense)):

@@ -152,6 +152,21 @@ def test_gripper_time_at_a_handoff_closes_the_receiving_gripper_then_opens_the_g
     assert np.array_equal(traj.positions[i - 1], traj.positions[i + 1])
 
 
+def test_at_a_handoff_without_gripper_time_both_arms_hold_the_handoff_point():
+    a = np.zeros(14)
+    b = a.copy()
+    b[11] = 2.0
+    c = b.copy()
+    c[4] = 2.0
+    g = Pose.identity()
+    segments = [MotionSegment(np.array([a, b]), {"right": g}, None),
+                MotionSegment(np.array([b, c]), {"left": g}, None)]
+    traj = time_parameterize(segments, ARMS, NAMES, VMAX, lambda arm, q, grasp: Pose.of((q[4], 0, 0)))
+    i = traj.holding.index("left+right")  # the one point where the receiver has closed, the giver not opened
+    np.testing.assert_array_equal(traj.positions[i], b)
+    assert set(traj.holding[:i]) == {"right"} and set(traj.holding[i + 1:]) == {"left"}
+
+
 def test_single_point_and_standstill():
     w = np.zeros((1, 14))
     traj = time_parameterize([MotionSegment(w, {}, Pose.identity())], ARMS, NAMES, VMAX)
