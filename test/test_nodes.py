@@ -175,6 +175,11 @@ def test_the_example_client_node_plans_and_prints_the_stages(session):
     assert len(kinds) >= 2 and set(kinds) <= {"move", "transfer", "regrasp", "handoff"}
     assert kinds[0] == kinds[-1] == "move"  # approach first, release and retreat last
     assert "baxter/left_s0" in example["out"] and f"recorded to {tmp / 'bags'}" in example["out"]
+    # one trajectory per arm, in the robot's own joint names, and the grasps and releases
+    assert [line.split(":")[0] for line in lines if line.startswith("arm ")] == ["arm left", "arm right"]
+    assert "left_s0, left_s1" in example["out"] and "right_w2" in example["out"]
+    grippers = [line.split(":")[1].split()[0] for line in lines if line.startswith("gripper ")]
+    assert grippers[0] == "close" and grippers[-1] == "open" and grippers.count("close") == grippers.count("open")
 
 
 def test_an_arm_holding_the_object_at_the_start_goes_on_with_it(session):

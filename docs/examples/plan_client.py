@@ -5,7 +5,9 @@ With the three nodes running (``gmam launch --params config/shelves.yaml``):
     python docs/examples/plan_client.py 0.55 1.10 0.822 -0.3  0.47 -0.96 0.772 0.0
 
 moves the object from the start (x y z yaw, world frame, m and rad) to the goal and prints the
-plan's stages.  It needs only rclpy, geometry_msgs and gmam_msgs.
+plan's stages, then what each arm's controller and gripper would be sent: one
+``JointTrajectory`` per arm (the cell's ``arms``, read from planner_node's parameters) and the
+grasps and releases.  It needs rclpy, geometry_msgs, gmam_msgs and gmam_msgs_py.
 """
 import math
 import sys
@@ -16,6 +18,8 @@ from geometry_msgs.msg import Pose
 from rclpy.node import Node
 
 from gmam_msgs.srv import PlanManipulation
+from gmam_msgs_py.execution_conv import arm_trajectories, response_gripper_events
+from rclpy.parameter_client import AsyncParameterClient
 
 Response = PlanManipulation.Response
 
@@ -49,6 +53,15 @@ class PickAndPlace(Node):
             self.get_logger().info(response.message)
             time.sleep(2.0)
 
+    def cell_arms(self, wait: float = 30.0) -> list[str]:
+        """The planner's cell's arm names, in the trajectory's order."""
+        params = AsyncParameterClient(self, "planner_node")
+        if not params.wait_for_services(timeout_sec=wait):
+            raise RuntimeError("no parameter services of planner_node")
+        future = params.get_parameters(["arms"])
+        rclpy.spin_until_future_complete(self, future)
+        return list(future.result().values[0].string_array_value)
+
 
 def main() -> int:
     values = [float(v) for v in sys.argv[1:]]
@@ -59,6 +72,7 @@ def main() -> int:
     node = PickAndPlace()
     try:
         response = node.plan(upright(*values[:4]), upright(*values[4:]))
+        arms = node.cell_arms() if response.success else []
     finally:
         node.destroy_node()
         rclpy.shutdown()
@@ -74,6 +88,11 @@ def main() -> int:
     print(f"{len(points)} trajectory points for joints {', '.join(response.trajectory.joint_names)}; "
           f"holding[i] names the arms holding the object at point i")
     print(f"recorded to {response.bag_path}")
+    # for execution: each arm's controller gets its own trajectory, all started together
+    for arm, trajectory in arm_trajectories(response, arms).items():
+        print(f"arm {arm}: {len(trajectory.points)} points for {', '.join(trajectory.joint_names)}")
+    for event in response_gripper_events(response, arms):
+        print(f"gripper {event.arm}: {event.action} at {event.start:.2f}-{event.end:.2f} s")
     return 0
 
 
