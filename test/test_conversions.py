@@ -117,6 +117,20 @@ def test_a_response_executes_as_one_joint_trajectory_per_arm_and_gripper_command
     assert [(e.arm, e.action) for e in events] == [("a", "close")]  # make_plan: "a" holds from the middle
 
 
+def test_gmam_plan_lists_the_gripper_events_when_it_knows_the_cells_arms(capsys):
+    from gmam_msgs.srv import PlanManipulation
+    from gmam_planner.commands.plan_cmd import print_summary, summary
+    plan = make_plan()
+    resp = pc.fill_response(PlanManipulation.Response(success=True), plan)
+    assert "gripper_events" not in summary(resp)  # no --params: the arms' names are unknown
+    out = summary(resp, ["a", "b"])
+    t = plan.trajectory.times[20]  # the first point "a" holds the object at
+    assert out["gripper_events"] == [{"arm": "a", "action": "close", "start": pytest.approx(t, abs=1e-9),
+                                      "end": pytest.approx(t, abs=1e-9)}]  # times to the ns, as sent
+    print_summary(out)
+    assert f"grippers: a close at {t:.2f} s\n" in capsys.readouterr().out
+
+
 def test_trajectory_shape_mismatch():
     plan = make_plan()
     plan.trajectory.positions = plan.trajectory.positions[:, :3]

@@ -34,9 +34,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the response summary as JSON")
 
 
-def summary(res) -> dict:
+def summary(res, arms=None) -> dict:
+    """The response as a dict; with the cell's ``arms``, also its gripper events (grasps and
+    releases, in time order)."""
     s = res.statistics
-    return {
+    out = {
         "success": res.success, "status": res.status, "message": res.message, "bag_path": res.bag_path,
         "statistics": statistics_fields(statistics_from(s)),
         "transitions": [{"kind": t.kind, "arms": list(t.arms), "from": t.from_state, "to": t.to_state,
@@ -49,6 +51,11 @@ def summary(res) -> dict:
         "trajectory_duration": (duration_seconds(res.trajectory.points[-1].time_from_start)
                                 if res.trajectory.points else 0.0),
     }
+    if arms and res.success:
+        from gmam_msgs_py.execution_conv import response_gripper_events
+        out["gripper_events"] = [{"arm": e.arm, "action": e.action, "start": e.start, "end": e.end}
+                                 for e in response_gripper_events(res, arms)]
+    return out
 
 
 def print_summary(out: dict) -> None:
@@ -69,6 +76,10 @@ def print_summary(out: dict) -> None:
         if s.get("refinements"):
             print(f"  first plan after {s['first_plan_time']:.2f} s ({s['first_path_duration']:.2f} s as found); "
                   f"{s['refinements']} cheaper plan(s) found after it (planner.refine_factor)")
+    if out.get("gripper_events"):
+        print("  grippers: " + ", ".join(f"{e['arm']} {e['action']} at {e['start']:.2f} s"
+                                         + (f"-{e['end']:.2f} s" if e["end"] > e["start"] else "")
+                                         for e in out["gripper_events"]))
     if out["bag_path"]:
         print(f"  bag: {out['bag_path']}")
 
@@ -115,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         if res is None:
             print("gmam plan: no response")
             return 1
-        out = summary(res)
+        out = summary(res, cell.arms if cell is not None else None)
         print(json.dumps(out)) if args.json else print_summary(out)
         return 0 if res.success else 1
     finally:
