@@ -37,10 +37,10 @@ and object teleported away for one collision pass, about the cost of 20 checks).
 
 With ``collision.clearance`` c > 0 every obstacle box also has an invisible shadow, the box
 grown by c on every side (at its edges and corners up to sqrt(3) c from the box): the arms are
-checked against the shadows (bit 3+n) and the object against the boxes themselves (bit 2+n),
-so every robot link keeps c from every obstacle while the object rests and is carried as
-without clearance.  pybullet's default filter pairs two bodies when either one's group meets
-the other's mask, hence the bits of their own.
+checked against the shadows (bit 3+n) and the object against the boxes themselves (bit 2+n)
+and, while an arm holds it, against the shadows but for a top face it is above (where it is
+picked or placed: a stable pose is 2 mm above its surface).  pybullet's default filter pairs two
+bodies when either one's group meets the other's mask, hence the bits of their own.
 
 A contact counts when its signed distance is below ``-CONTACT_TOLERANCE`` (0.1 mm), so
 touching at exactly zero distance (and the 2 mm gap under a stable pose) is free.
@@ -77,6 +77,9 @@ CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-conta
 # collider classes of the filter modes besides the owners (-1 static, i arm, -2 object): with
 # collision.clearance, the obstacle boxes (object only) and their grown shadows (arms only)
 SHADOWED, SHADOWS = -4, -5
+# a carried object's contact with a shadow whose normal points up this much (within 25 degrees
+# of vertical) is with the top face it is above: no clearance there, it is picked or placed
+SUPPORT_NORMAL_Z = 0.9
 HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
 MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used
 # Joint damping for IK along short Cartesian lines (each solve seeded by the previous point).
@@ -294,8 +297,7 @@ class Workcell:
             self._obstacle_bodies[box.name] = body
             self._owner[(body, -1)] = -1
         # collision.clearance: the arms meet each box grown by the clearance on every side (an
-        # invisible shadow), the object meets the box itself, so a resting or carried object
-        # may come as close to a surface as it does without clearance
+        # invisible shadow), and so does a carried object but above a top face (state_valid)
         self.clearance = float(cell.clearance)
         self._shadow_bodies: dict[int, str] = {}
         if self.clearance > 0.0:
@@ -610,8 +612,8 @@ class Workcell:
         arm i against the static parts and itself (arm_valid), every other pair is skipped.
 
         Static parts always accept every arm and the object (with a clearance, the obstacle
-        boxes only the object and their shadows only the arms); a mode only changes the masks
-        of the arms and the object, and only those that differ from the current ones."""
+        boxes only the object, their shadows the arms and the object); a mode only changes the
+        masks of the arms and the object, and only those that differ from the current ones."""
         if mode == self._mode:
             return
         pb = self._pb
@@ -621,12 +623,12 @@ class Workcell:
             if owner == -1:
                 group, mask = self._static_bit, all_arms | self._object_bit
             elif owner == SHADOWS:
-                group, mask = self._shadow_bit, all_arms
+                group, mask = self._shadow_bit, all_arms | self._object_bit
             elif owner == SHADOWED:
                 group, mask = self._obstacle_bit, self._object_bit
             elif owner == -2:
                 group = self._object_bit
-                mask = self._static_bit | self._obstacle_bit | all_arms if mode == -1 else 0
+                mask = self._static_bit | self._obstacle_bit | self._shadow_bit | all_arms if mode == -1 else 0
             elif mode == -1:
                 group = 1 << (1 + owner)
                 mask = self._static_bit | self._shadow_bit | all_arms | self._object_bit
@@ -711,6 +713,7 @@ class Workcell:
         self._set_mode(-1)  # static-static pairs are never computed
         self._streak = 0
         obj = self._object
+        shadows = self._shadow_bodies
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
                 continue
@@ -718,6 +721,12 @@ class Workcell:
                 continue
             if c[2] == obj and (c[1], c[3]) in allowed:
                 continue
+            if shadows and obj in (c[1], c[2]) and (c[1] in shadows or c[2] in shadows):
+                # the clearance holds for the carried object, but not from a top face it is
+                # above (where it is picked or placed), nor for an object at rest
+                up = c[7][2] if c[1] == obj else -c[7][2]  # the normal on the shadow, upwards
+                if not holding or up > SUPPORT_NORMAL_Z:
+                    continue
             return False
         return True
 

@@ -257,12 +257,21 @@ def test_clearance_keeps_the_arms_that_far_from_every_obstacle(shelves):
         for _ in range(2):
             assert [padded.arm_valid(arm, q) for q in near + far] == [False] * len(near) + [True] * len(far)
         assert padded._mode == 0
-        # the object itself keeps its own geometry: a stable pose 2 mm above a board is free
-        board = shelves.cell.obstacle("shelf_low")
+        # the object: at rest as without clearance; carried, it keeps the clearance but from
+        # the top face it is above (a stable pose is 2 mm above its board)
+        board, wall = shelves.cell.obstacle("shelf_low"), shelves.cell.obstacle("shelf_side_near")
+        upper = shelves.cell.obstacle("shelf_high")
         rest = Pose.of((0.5, 1.1, board.top + STABLE_Z))
+        by_wall = Pose.of((wall.position[0] + wall.size[0] / 2 + 0.005 + 0.02, 1.1, rest.position[2]))
+        under_upper = Pose.of((0.5, 1.1, upper.position[2] - upper.size[2] / 2 - 0.01 - OBJ_HALF_H))
         home = {a: padded.home(a) for a in padded.arms}
-        assert padded.state_valid(home, rest)
-        assert not padded.state_valid(home, Pose.of(rest.position - [0, 0, 0.004], rest.orientation))
+        held = {"left": Pose.identity()}  # the flag that it is carried; the hand is far from it
+        for wc in (shelves, padded):
+            assert wc.state_valid(home, rest) and wc.state_valid(home, rest, held)
+            assert not wc.state_valid(home, Pose.of(rest.position - [0, 0, 0.004], rest.orientation))
+            assert wc.state_valid(home, by_wall)
+        assert shelves.state_valid(home, by_wall, held) and not padded.state_valid(home, by_wall, held)
+        assert shelves.state_valid(home, under_upper, held) and not padded.state_valid(home, under_upper, held)
     finally:
         padded.close()
         shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
