@@ -582,8 +582,9 @@ def _overlap_note(meta: dict) -> str:
 def _clearance_note(meta: dict) -> str:
     if not meta.get("clearance"):
         return ""
-    return (f" The arms keep {meta['clearance'] * 1000:g} mm from every obstacle box (`collision.clearance`; "
-            "not in the paper), and the random queries are those of that cell.")
+    return (f" The arms, and the carried object but above a top face, keep {meta['clearance'] * 1000:g} mm "
+            "from every obstacle box (`collision.clearance`; not in the paper), and the random queries are "
+            "those of that cell.")
 
 
 def _paper_method(m: str, methods: Sequence[str]) -> str:

@@ -214,7 +214,7 @@ def test_check_resolution_reaches_the_check_and_the_summary(small, monkeypatch):
     assert doc["meta"]["check_resolution"] == 0.01  # the default, the planner's own samples
     assert "collision.clearance" not in md
     padded = bench.summary_markdown({**doc, "meta": {**doc["meta"], "clearance": 0.01}})
-    assert "The arms keep 10 mm from every obstacle box (`collision.clearance`" in padded
+    assert "keep 10 mm from every obstacle box (`collision.clearance`" in padded
 
 
 def test_summary_counts_plans_that_fail_the_check():
