@@ -205,4 +205,5 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     return []
 
 
-__all__ = ["APPROACH_RANGE", "RESOLUTION", "check_bag", "closest_approach", "check_resolution", "check_trajectory", "mismatch", "trajectory_collisions"]
+__all__ = ["APPROACH_RANGE", "RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "closest_approach",
+           "mismatch", "trajectory_collisions"]
