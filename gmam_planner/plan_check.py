@@ -107,32 +107,37 @@ APPROACH_RANGE = 0.1  # m: closest_approach looks this far; an arm farther from 
 
 def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
                      within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
-    """How close the arms come to the cell's obstacle boxes (the boxes themselves): the least
-    exact distance over the trajectory's first point and, per interval, the samples the
-    collision check looks at, as (distance m, link, obstacle, time s); None when no arm comes
-    within ``within`` m.  What a real cell's margin is judged by (``gmam check``)."""
+    """How close the arms and the carried object come to the cell's obstacle boxes (the boxes
+    themselves): the least exact distance, as (distance m, link or ``object``, obstacle, time
+    s); None when nothing comes within ``within`` m.  The arms at the trajectory's first point
+    and, per interval, at the samples the collision check looks at; the object at the points
+    where an arm holds it, not against a top face it is above (where it is picked or placed, as
+    ``collision.clearance`` has it).  What a real cell's margin is judged by (``gmam check``)."""
     wc, tr = workcell, trajectory
     cols = _arm_columns(wc)
     P = np.asarray(tr.positions, dtype=float)
     best = None
 
-    def look(q: np.ndarray, t: float) -> None:
+    def look(q: np.ndarray, t: float, point: int | None = None) -> None:
         nonlocal best
         wc.set_configs({a: q[cols[a]] for a in wc.arms})
-        found = wc.closest_obstacle(within)
+        carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
+        wc.set_object_pose(tr.object_pose(point) if carried else None)
+        found = wc.closest_obstacle(within, carried=carried)
         if found is not None and (best is None or found[0] < best[0]):
             best = (*found, t)
 
     try:
         if len(P):
-            look(P[0], float(tr.times[0]))
+            look(P[0], float(tr.times[0]), 0)
         for i in range(1, len(P)):
             samples = interval_samples(P[i - 1], P[i], resolution)
             t0, t1 = float(tr.times[i - 1]), float(tr.times[i])
-            for s, q in enumerate(samples, 1):
-                look(q, t0 + (t1 - t0) * s / len(samples))
+            for s, q in enumerate(samples, 1):  # the last sample is point i itself
+                look(q, t0 + (t1 - t0) * s / len(samples), i if s == len(samples) else None)
     finally:
         wc.set_configs({a: wc.home(a) for a in wc.arms})
+        wc.set_object_pose(None)
     return best
 
 

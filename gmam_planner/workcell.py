@@ -730,16 +730,24 @@ class Workcell:
             return False
         return True
 
-    def closest_obstacle(self, within: float) -> tuple[float, str, str] | None:
+    def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
         """In the current state, the least distance (m) between an arm link and an obstacle box
         (the box itself, not its clearance shadow), with the link's and the box's names; None
-        when nothing is within ``within`` m.  Negative: that deep inside."""
+        when nothing is within ``within`` m.  Negative: that deep inside.  ``carried``: the
+        object (where it was last set) counts too, but not against a top face it is above, as
+        ``collision.clearance`` has it."""
         best = None
         for body in sorted({info.body for info in self._arm.values()}):
             for name, box in self._obstacle_bodies.items():
                 for c in self._pb.getClosestPoints(body, box, within):
                     if self._owner.get((body, c[3]), -1) >= 0 and (best is None or c[8] < best[0]):
                         best = (float(c[8]), self._name(body, c[3]), f"obstacle/{name}")
+        if carried and self._object_pose is not None:
+            for name, box in self._obstacle_bodies.items():
+                for c in self._pb.getClosestPoints(self._object, box, within):
+                    # c[7]: the normal on the box, towards the object
+                    if c[7][2] <= SUPPORT_NORMAL_Z and (best is None or c[8] < best[0]):
+                        best = (float(c[8]), "object", f"obstacle/{name}")
         return best
 
     def colliding_pairs(self) -> list[tuple[str, str, float]]:

@@ -139,6 +139,25 @@ def test_closest_approach_is_the_least_exact_arm_obstacle_distance_at_the_checke
     assert closest_approach(wc, plan.trajectory, within=d / 2) is None
 
 
+def test_closest_approach_counts_the_carried_object_but_not_above_the_face_it_rests_on(planned):
+    cell, wc, plan, _, _ = planned
+    tr = _copy(plan)
+    held = [i for i, h in enumerate(tr.holding) if h]
+    wall = cell.obstacle("shelf_side_near")
+    beside = [wall.position[0] + wall.size[0] / 2 + 0.005 + 0.02, 1.1, 0.9, 0.0, 0.0, 0.0, 1.0]
+    tr.object_poses[held[len(held) // 2]] = beside  # 5 mm from the wall, boards far above and below
+    d, what, box, t = closest_approach(wc, tr)
+    assert what == "object" and box == "obstacle/shelf_side_near" and d == pytest.approx(0.005, abs=1e-4)
+    assert t == pytest.approx(tr.times[held[len(held) // 2]])
+    # the same pose with nobody holding it is where the object rests: not the arms' business
+    tr.holding[held[len(held) // 2]] = ""
+    assert closest_approach(wc, tr)[1] != "object"
+    # 2 mm above a board, held at its grasp: the top face it is above does not count
+    board = cell.obstacle("shelf_low")
+    tr.object_poses[held[0]] = [0.5, 1.1, board.top + 0.072, 0.0, 0.0, 0.0, 1.0]
+    assert closest_approach(wc, tr)[1] != "object"
+
+
 def test_gmam_check_prints_the_closest_approach_and_fails_below_min_clearance(tmp_path, planned, capsys):
     cell, wc, plan, _, _ = planned
     d, link, box, t = closest_approach(wc, plan.trajectory)

@@ -13,8 +13,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="collision-check step in rad (default the cell's planner.check_resolution, where the "
                         "planner verified the plan)")
     p.add_argument("--min-clearance", type=float, default=None, metavar="M",
-                   help="fail when an arm comes closer than M metres to an obstacle box (the closest "
-                        "approach is always printed; contacts count from 0.1 mm, as everywhere)")
+                   help="fail when an arm or the carried object comes closer than M metres to an obstacle "
+                        "box, but for the object a top face it is above (the closest approach is always "
+                        "printed; contacts count from 0.1 mm, as everywhere)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         wc.close()
     if approach is None:
-        clearance = f"no arm comes within {APPROACH_RANGE * 1000:.0f} mm of an obstacle"
+        clearance = f"no arm and no carried object comes within {APPROACH_RANGE * 1000:.0f} mm of an obstacle"
     else:
         d, link, box, t = approach
         clearance = f"closest approach to an obstacle {d * 1000:.1f} mm ({link} to {box} at {t:.2f} s)"
