@@ -15,9 +15,11 @@ from typing import Sequence
 
 import numpy as np
 
+from .cell import ARM_JOINTS
 from .plan import Trajectory
+from .timing import holder_arms
 
-ARM_DOF = 7
+ARM_DOF = len(ARM_JOINTS)
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ def gripper_events(traj: Trajectory, arms: Sequence[str]) -> list[GripperEvent]:
     between with the arms still."""
     _check_arms(traj, arms)
     known = set(arms)
-    labels = [set(filter(None, h.split("+"))) for h in traj.holding]
+    labels = [set(holder_arms(h)) for h in traj.holding]
     for i, held in enumerate(labels):
         if held - known:
             raise ValueError(f"holding[{i}] = {traj.holding[i]!r} names an arm not in {', '.join(arms)}")

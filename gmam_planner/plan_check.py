@@ -27,7 +27,7 @@ from .cell import CHECK_RESOLUTION, CHECK_RESOLUTION_RANGE
 from .geometry import Pose
 from .plan import Trajectory
 from .samples import interval_samples
-from .timing import MAX_STEP, workcell_joint_names
+from .timing import MAX_STEP, holder_arms, workcell_joint_names
 
 # rad: the default of planner.check_resolution, the step of the planner's own final verification
 # (at the same points: gmam_planner.samples)
@@ -40,10 +40,6 @@ def check_resolution(name: str, value) -> float:
     from .params import get_float
     lo, hi = CHECK_RESOLUTION_RANGE
     return get_float({name: value}, name, lo=lo, hi=hi)
-
-
-def _holders(label: str) -> list[str]:
-    return [a for a in label.split("+") if a]
 
 
 def check_trajectory(workcell, trajectory: Trajectory, start_configs: Mapping[str, np.ndarray], start: Pose,
@@ -186,7 +182,7 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     P = np.asarray(tr.positions, dtype=float)
     try:
         for i in range(1, len(tr.times)):
-            before, after = _holders(tr.holding[i - 1]), _holders(tr.holding[i])
+            before, after = holder_arms(tr.holding[i - 1]), holder_arms(tr.holding[i])
             qa, qb = P[i - 1], P[i]
             pa, pb = tr.object_pose(i - 1), tr.object_pose(i)
             carried = pa.distance(pb) > 1e-9 or pa.angle(pb) > 1e-9

@@ -65,10 +65,15 @@ def densify(positions: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
     return np.vstack(out)
 
 
+def _piece_count(a: np.ndarray, b: np.ndarray, max_step: float) -> int:
+    """How many points :func:`piece_points` puts on the piece from ``a`` to ``b``."""
+    return max(1, int(math.ceil(float(np.max(np.abs(b - a))) / max_step - 1e-12)))
+
+
 def piece_points(a: np.ndarray, b: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
     """The points :func:`densify` puts on the straight piece from ``a`` to ``b``, ``a``
     excluded and ``b`` last."""
-    n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / max_step - 1e-12)))
+    n = _piece_count(a, b, max_step)
     t = (np.arange(1, n + 1) / n)[:, None]
     return a + (b - a) * t
 
@@ -76,7 +81,7 @@ def piece_points(a: np.ndarray, b: np.ndarray, max_step: float = MAX_STEP) -> np
 def waypoint_indices(positions: np.ndarray, max_step: float = MAX_STEP) -> np.ndarray:
     """Where each waypoint lands in :func:`densify`'s output."""
     w = np.atleast_2d(np.asarray(positions, dtype=float))
-    counts = [len(piece_points(a, b, max_step)) for a, b in zip(w[:-1], w[1:])]
+    counts = [_piece_count(a, b, max_step) for a, b in zip(w[:-1], w[1:])]
     return np.concatenate([[0], np.cumsum(counts, dtype=int)]).astype(int)
 
 
@@ -112,6 +117,11 @@ def arm_path_duration(waypoints: Sequence[np.ndarray], vmax_arm: np.ndarray) -> 
 def holder_label(holding: dict[str, Pose] | Sequence[str], arms: Sequence[str]) -> str:
     """'a+b' in cell order, '' when nobody holds the object."""
     return "+".join(a for a in arms if a in holding)
+
+
+def holder_arms(label: str) -> list[str]:
+    """The arms a :func:`holder_label` names, in its order ([] for '')."""
+    return [a for a in label.split("+") if a]
 
 
 @dataclass(frozen=True)
@@ -181,7 +191,7 @@ def time_parameterize(segments: Sequence[MotionSegment], arms: Sequence[str],
         start = 0
         if points and np.allclose(points[-1], dense[0], atol=1e-9):
             start = 1  # shared boundary point
-            prev = set(filter(None, holders[-1].split("+")))
+            prev = set(holder_arms(holders[-1]))
             # a release keeps the boundary point held (the arms let go after it); where the
             # object comes to rest there, it takes the resting pose (carried FK agrees to IK
             # tolerance) so the object never moves while nobody holds it
@@ -278,6 +288,6 @@ def time_segments(workcell, segments: Sequence[MotionSegment], max_step: float =
                              segment_ends=segment_ends, point_times=point_times)
 
 
-__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "paper_duration", "arm_path_duration", "densify", "holder_label", "piece_points",
+__all__ = ["MAX_STEP", "ExecutionTiming", "MotionSegment", "cell_timing", "paper_duration", "arm_path_duration", "densify", "holder_arms", "holder_label", "piece_points",
            "path_duration", "piece_durations", "time_parameterize", "time_segments",
            "waypoint_indices", "workcell_joint_names", "workcell_vmax"]

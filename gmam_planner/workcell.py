@@ -292,20 +292,14 @@ class Workcell:
         # obstacles
         self._obstacle_bodies: dict[str, int] = {}
         for box in cell.obstacles:
-            body = self._make_box(box.size, box.color, mass=0.0)
-            pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
-            self._obstacle_bodies[box.name] = body
-            self._owner[(body, -1)] = -1
+            self._obstacle_bodies[box.name] = self._static_box(box)
         # collision.clearance: the arms meet each box grown by the clearance on every side (an
         # invisible shadow), and so does a carried object but above a top face (state_valid)
         self.clearance = float(cell.clearance)
         self._shadow_bodies: dict[int, str] = {}
         if self.clearance > 0.0:
             for box in cell.obstacles:
-                body = self._make_box([s + 2.0 * self.clearance for s in box.size], None, mass=0.0)
-                pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
-                self._shadow_bodies[body] = box.name
-                self._owner[(body, -1)] = -1
+                self._shadow_bodies[self._static_box(box, grow=self.clearance, visible=False)] = box.name
         # object
         assert cell.obj is not None
         self._object = self._make_box(cell.obj.size, (0.95, 0.55, 0.1, 1.0), mass=0.0)
@@ -401,6 +395,13 @@ class Workcell:
                                               basePosition=pose.position.tolist(),
                                               baseOrientation=pose.orientation.tolist()))
         return out
+
+    def _static_box(self, box: Box, grow: float = 0.0, visible: bool = True) -> int:
+        """A static body for obstacle ``box``, grown by ``grow`` on every side."""
+        body = self._make_box([s + 2.0 * grow for s in box.size], box.color if visible else None, mass=0.0)
+        self._pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
+        self._owner[(body, -1)] = -1
+        return body
 
     def _make_box(self, size, color, mass: float) -> int:
         """A box body; ``color`` None makes it invisible (collision shape only)."""

@@ -134,7 +134,9 @@ def test_gripper_time_holds_the_arms_still_at_every_grasp_and_release(amax):
         assert not traj.velocities[still[0] + 1].any() and not traj.velocities[still[1] + 1].any()
 
 
-def test_gripper_time_at_a_handoff_closes_the_receiving_gripper_then_opens_the_giving_one():
+def _handoff(timing=ExecutionTiming()):
+    """The right arm carries (0.5 s), hands off at the point it ends at, the left arm carries on
+    (0.5 s); that point too."""
     a = np.zeros(14)
     b = a.copy()
     b[11] = 2.0  # right w0: 0.5 s, carrying
@@ -143,8 +145,12 @@ def test_gripper_time_at_a_handoff_closes_the_receiving_gripper_then_opens_the_g
     g = Pose.identity()
     segments = [MotionSegment(np.array([a, b]), {"right": g}, None),
                 MotionSegment(np.array([b, c]), {"left": g}, None)]
-    traj = time_parameterize(segments, ARMS, NAMES, VMAX, lambda arm, q, grasp: Pose.of((q[4], 0, 0)),
-                             timing=ExecutionTiming(gripper_time=0.25))
+    return time_parameterize(segments, ARMS, NAMES, VMAX, lambda arm, q, grasp: Pose.of((q[4], 0, 0)),
+                             timing=timing), b
+
+
+def test_gripper_time_at_a_handoff_closes_the_receiving_gripper_then_opens_the_giving_one():
+    traj, _ = _handoff(ExecutionTiming(gripper_time=0.25))
     assert traj.duration == pytest.approx(1.5)
     i = traj.holding.index("left+right")
     assert traj.holding[i - 1:i + 2] == ["right", "left+right", "left"]
@@ -153,15 +159,7 @@ def test_gripper_time_at_a_handoff_closes_the_receiving_gripper_then_opens_the_g
 
 
 def test_at_a_handoff_without_gripper_time_both_arms_hold_the_handoff_point():
-    a = np.zeros(14)
-    b = a.copy()
-    b[11] = 2.0
-    c = b.copy()
-    c[4] = 2.0
-    g = Pose.identity()
-    segments = [MotionSegment(np.array([a, b]), {"right": g}, None),
-                MotionSegment(np.array([b, c]), {"left": g}, None)]
-    traj = time_parameterize(segments, ARMS, NAMES, VMAX, lambda arm, q, grasp: Pose.of((q[4], 0, 0)))
+    traj, b = _handoff()
     i = traj.holding.index("left+right")  # the one point where the receiver has closed, the giver not opened
     np.testing.assert_array_equal(traj.positions[i], b)
     assert set(traj.holding[:i]) == {"right"} and set(traj.holding[i + 1:]) == {"left"}
