@@ -47,12 +47,14 @@ def _dist_version(name: str) -> str:
 
 
 def versions() -> dict[str, str]:
-    """The versions that change what preprocessing produces (part of the cache key)."""
+    """The versions that change what preprocessing produces (part of the cache key): the
+    libraries' and that of preprocessing's own code (:mod:`~gmam_planner.code_digest`, so a
+    checkout whose preprocessing differs does not read artifacts the other one computed)."""
     from . import __version__
-    from .primitives import PREPROCESSING_VERSION
+    from .code_digest import code_digest
     return {
         "gmam_planner": __version__,
-        "preprocessing": str(PREPROCESSING_VERSION),
+        "preprocessing_code": code_digest("preprocess")[:16],
         "pybullet": _dist_version("pybullet"),
         "ompl": _dist_version("ompl"),
         "numpy": np.__version__,
@@ -61,7 +63,8 @@ def versions() -> dict[str, str]:
 
 
 def cache_key(cell) -> str:
-    """sha256 of the cell digest, the package/pybullet/ompl/numpy versions and CACHE_FORMAT."""
+    """sha256 of the cell digest and :func:`versions` (package, code, pybullet, ompl, numpy,
+    CACHE_FORMAT)."""
     doc = json.dumps({"cell": cell.digest(), "versions": versions()}, sort_keys=True)
     return hashlib.sha256(doc.encode()).hexdigest()
 

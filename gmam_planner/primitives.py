@@ -47,8 +47,6 @@ HANDOFF_MIN_FRONT = 0.3  # ... and this far in front of every holding robot's ba
 APPROACH_DISTANCE = 0.08  # m, a handoff grasp must be approachable / left straight along its axis
 APPROACH_STEP = 0.01  # m, IK spacing along that line
 MAX_APPROACH_JUMP = 0.3  # rad, largest joint change between two IK solutions along it
-# Bump when what preprocessing computes changes for the same cell (part of the cache key).
-PREPROCESSING_VERSION = 5  # 3: root proxies with per-member SRDF pairs; 4: quaternion Pose algebra; 5: IK damping 0.01 along lines
 
 Progress = Callable[[int, int], None]
 
@@ -558,7 +556,7 @@ def home_configs(wc) -> dict[str, np.ndarray]:
 
 
 __all__ = [
-    "ARM_REACH", "GRIPPER_OPENING", "PREPROCESSING_VERSION", "approach_line_valid", "gripper_opening", "SigReport", "arm_sets", "check_sigs", "find_handoff",
+    "ARM_REACH", "GRIPPER_OPENING", "approach_line_valid", "gripper_opening", "SigReport", "arm_sets", "check_sigs", "find_handoff",
     "generate_handoffs", "generate_handoffs_for_edge", "generate_stable_poses", "grasp_family",
     "home_configs", "make_context", "sample_handoff_pose", "sample_surface_pose", "set_can_grasp",
     "set_grasp_combinations", "sig_h_edges", "sig_s_edges", "solve_grasps",

@@ -48,22 +48,25 @@ from .geometry import Pose
 
 log = logging.getLogger(__name__)
 
-# Bump when what the stored results are (their keys, or how they are computed: IK seeding,
-# Cartesian lines, validity checks) changes without the package version changing.
+# Bump when the layout of the stored results changes; a change to how they are computed
+# (IK seeding, Cartesian lines, validity checks) changes settings()["warm_up_code"] by itself.
 WARM_CACHE_FORMAT = 1
 STORED = ("ik", "cartesian", "handoff_pose", "grasp_confs")
 _POSE_KINDS = {"stable": 2, "handoff": 4}  # task-invariant pose keys and their lengths
 
 
 def settings() -> dict[str, Any]:
-    """The module constants the stored results depend on (checked on load).  Not the
-    collision-check step (planner.check_resolution): the stored results check points only."""
+    """The module constants the stored results depend on, and the digest of the code that
+    computes them (checked on load).  Not the collision-check step (planner.check_resolution):
+    the stored results check points only."""
     from . import search_types as ex
+    from .code_digest import code_digest
     from .primitives import ARM_REACH
     return {"retreat_distance": ex.RETREAT_DISTANCE, "lift_height": ex.LIFT_HEIGHT,
             "extract_distance": ex.EXTRACT_DISTANCE, "cartesian_step": ex.CARTESIAN_STEP,
             "max_cartesian_jump": ex.MAX_CARTESIAN_JUMP,
-            "arm_reach": ARM_REACH, "warm_cache_format": WARM_CACHE_FORMAT}
+            "arm_reach": ARM_REACH, "warm_cache_format": WARM_CACHE_FORMAT,
+            "warm_up_code": code_digest("planner")[:16]}
 
 
 def artifacts_digest(artifacts: Artifacts) -> str:
