@@ -57,14 +57,15 @@ def versions() -> dict[str, str]:
         "preprocessing_code": code_digest("preprocess")[:16],
         "pybullet": _dist_version("pybullet"),
         "ompl": _dist_version("ompl"),
+        "example-robot-data": _dist_version("example-robot-data"),  # the Baxter model
         "numpy": np.__version__,
         "cache_format": str(CACHE_FORMAT),
     }
 
 
 def cache_key(cell) -> str:
-    """sha256 of the cell digest and :func:`versions` (package, code, pybullet, ompl, numpy,
-    CACHE_FORMAT)."""
+    """sha256 of the cell digest and :func:`versions` (package, code, pybullet, ompl, the
+    robot model's package, numpy, CACHE_FORMAT)."""
     doc = json.dumps({"cell": cell.digest(), "versions": versions()}, sort_keys=True)
     return hashlib.sha256(doc.encode()).hexdigest()
 
