@@ -140,6 +140,7 @@ def validate(config: BenchConfig):
     if out.exists() and not out.is_dir():
         raise ParameterError("--out", str(out), "exists and is not a directory")
     from .cell import load_cell
+    from .outputs import writable_dir
     try:
         cell = load_cell(config.params, require_geometry=True)
     except ParameterError as exc:
@@ -148,6 +149,7 @@ def validate(config: BenchConfig):
         raise
     if config.check_resolution is None:
         config.check_resolution = cell.planner.check_resolution
+    writable_dir("--out", out)  # last, so a bad argument leaves no directory behind
     return cell
 
 

@@ -1,5 +1,6 @@
 """`gmam plan`, `replay`, `render`, `preprocess` and `queries` answer bad arguments with the argument's name
-(before any ROS call or computation), exit status 2 and no traceback."""
+(before any ROS call or computation), exit status 2 and no traceback; so do every command's
+output paths that cannot be written."""
 from __future__ import annotations
 
 import shutil
@@ -77,3 +78,36 @@ def test_queries_prints_the_benchmarks_queries_with_a_bar_on_stderr(capsys):
     assert main(["queries", "--params", SHELVES, "--count", "1", "--seed", "5", "--no-progress"]) == 0
     out = capsys.readouterr()
     assert json.loads(out.out) == json.loads(json.dumps(expected[:1])) and out.err == ""
+
+
+@pytest.mark.parametrize("option,argv", [
+    ("--out", ["render", "--params", SHELVES, "--out", "{bad}/cell.png"]),
+    ("--plot", ["automaton", "--params", SHELVES, "--plot", "{bad}/g.png"]),
+    ("--fig7", ["automaton", "--fig7", "{bad}/fig7.png"]),
+    ("--render", ["replay", str(OLD_BAG), "--params", SHELVES, "--render", "{bad}/x.gif"]),
+    ("--render", ["replay", str(OLD_BAG), "--params", SHELVES, "--render", "{bad}/frames"]),
+    ("--out", ["demo", "--params", SHELVES, "--out", "{bad}/demo"]),
+    ("--out", ["bench", "--params", SHELVES, "--queries", "1", "--methods", "gmam", "--out", "{bad}/run"]),
+])
+def test_an_output_that_cannot_be_written_is_named_before_the_work(tmp_path, capsys, option, argv):
+    blocker = tmp_path / "a_file"  # a path below a file cannot be created, not even by root
+    blocker.write_text("")
+    argv = [a.replace("{bad}", str(blocker)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"parameter '{option}' = '{blocker}/" in err
+    assert f"cannot write there: {blocker} is a file, not a directory" in err and "Traceback" not in err
+
+
+def test_output_directories_are_made_and_probed_without_leftovers(tmp_path):
+    from gmam_planner.outputs import writable_dir, writable_file
+    from gmam_planner.params import ParameterError
+    target = writable_file("--out", tmp_path / "new" / "deeper" / "cell.png")
+    assert target.parent.is_dir() and not target.exists()
+    assert list(target.parent.iterdir()) == []  # the probe file is gone
+    assert writable_dir("--out", tmp_path / "run").is_dir()
+    target.touch()
+    with pytest.raises(ParameterError, match="exists and is not a directory"):
+        writable_dir("--out", target)
+    with pytest.raises(ParameterError, match="is a directory, not a file"):
+        writable_file("--out", tmp_path / "run")

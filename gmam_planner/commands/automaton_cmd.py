@@ -8,6 +8,7 @@ from math import comb
 from ..automaton import (Automaton, build_automaton, build_exhaustive, closed_form_counts, generic_arms,
                          mode_count)
 from ..cell import load_cell
+from ..outputs import writable_file
 from ..params import ParameterError
 
 
@@ -74,6 +75,9 @@ def _text(s: dict, exhaustive: bool, closed_form: bool) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    for name, path in (("--plot", args.plot), ("--fig7", args.fig7)):
+        if path:
+            writable_file(name, path)
     if args.fig7:
         from ..plots import plot_fig7
         plot_fig7(args.fig7)

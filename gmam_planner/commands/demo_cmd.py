@@ -10,10 +10,10 @@ import argparse
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 from ..cell import load_cell
 from ..launcher import Launch
+from ..outputs import writable_dir
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -27,8 +27,7 @@ def run(args: argparse.Namespace) -> int:
     from ..queries import random_queries
     from ..workcell import Workcell
     cell = load_cell(args.params, require_geometry=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_dir("--out", args.out)
     start, goal = random_queries(cell, Workcell(cell), 1, args.seed)[0]
     gmam = [sys.executable, "-m", "gmam_planner.cli"]
     log_path = out / "demo_nodes.log"

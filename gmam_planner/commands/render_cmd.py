@@ -5,6 +5,7 @@ import argparse
 from pathlib import Path
 
 from ..cell import load_cell
+from ..outputs import writable_file
 from ..params import ParameterError
 
 MAX_SIDE = 8192  # pixels
@@ -25,6 +26,7 @@ def run(args: argparse.Namespace) -> int:
         if not 1 <= value <= MAX_SIDE:
             raise ParameterError(name, value, f"must be in [1, {MAX_SIDE}] pixels")
     cell = load_cell(args.params, require_geometry=True)
+    writable_file("--out", args.out)
     Workcell(cell).render(args.out, width=args.width, height=args.height)
     print(f"wrote {args.out}")
     return 0

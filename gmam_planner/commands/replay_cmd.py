@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..outputs import writable_dir, writable_file
 from ..params import ParameterError
 
 
@@ -40,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
         if not args.params:
             raise ParameterError("--params", None, "--render needs the cell file the bag was planned in")
         cell = load_cell(args.params, require_geometry=True)
+        # OUT.gif is one file, anything else a folder of frames (as render_bag writes them)
+        (writable_file if Path(args.render).suffix.lower() == ".gif" else writable_dir)("--render", args.render)
         try:
             render_bag(bag, Path(args.render), cell, fps=args.fps)
         except CellMismatchError as exc:

@@ -1,0 +1,53 @@
+"""Output paths given on the command line, checked before the work that fills them.
+
+Why: a benchmark or a render that runs for minutes and then cannot write its result has lost
+that time; a path that cannot be written is a bad argument, answered at once with its option.
+The directories a path needs are created (as the writers would), then a probe file is made
+and removed there.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from .params import ParameterError
+
+
+def _probe(name: str, given, directory: Path) -> None:
+    for above in (directory, *directory.parents):
+        if above.exists():
+            if not above.is_dir():  # mkdir would say only "File exists"
+                raise ParameterError(name, str(given), f"cannot write there: {above} is a file, not a directory")
+            break
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=directory, prefix=".gmam-probe-"):
+            pass
+    except OSError as exc:
+        raise ParameterError(name, str(given), f"cannot write there: {exc.strerror or exc}") from None
+
+
+def writable_dir(name: str, path) -> Path:
+    """``path`` as a directory that exists (created if needed) and can be written in;
+    ParameterError naming ``name`` otherwise."""
+    directory = Path(path)
+    if directory.exists() and not directory.is_dir():
+        raise ParameterError(name, str(path), "exists and is not a directory")
+    _probe(name, path, directory)
+    return directory
+
+
+def writable_file(name: str, path) -> Path:
+    """``path`` as a file that can be written (its directory created if needed; an existing
+    file is replaced later); ParameterError naming ``name`` otherwise."""
+    file = Path(path)
+    if file.is_dir():
+        raise ParameterError(name, str(path), "is a directory, not a file")
+    _probe(name, path, file.parent)
+    if file.exists() and not os.access(file, os.W_OK):
+        raise ParameterError(name, str(path), "exists and cannot be written")
+    return file
+
+
+__all__ = ["writable_dir", "writable_file"]
