@@ -101,6 +101,32 @@ def trajectory_collisions(workcell, trajectory: Trajectory, resolution: float = 
 APPROACH_RANGE = 0.1  # m: closest_approach looks this far; an arm farther from every box is clear
 
 
+def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> None:
+    """Set the workcell to the trajectory's first point and, per interval, to the samples the
+    collision check looks at; ``look(t, interval, point)`` after each (``point``: the index of
+    the trajectory point it is, else None; ``interval``: i for a sample between points i-1
+    and i, 0 for the first point).  Leaves the arms at home and the object hidden."""
+    wc, tr = workcell, trajectory
+    cols = _arm_columns(wc)
+    P = np.asarray(tr.positions, dtype=float)
+
+    def visit(q: np.ndarray, t: float, interval: int, point: int | None) -> None:
+        wc.set_configs({a: q[cols[a]] for a in wc.arms})
+        look(t, interval, point)
+
+    try:
+        if len(P):
+            visit(P[0], float(tr.times[0]), 0, 0)
+        for i in range(1, len(P)):
+            samples = interval_samples(P[i - 1], P[i], resolution)
+            t0, t1 = float(tr.times[i - 1]), float(tr.times[i])
+            for s, q in enumerate(samples, 1):  # the last sample is point i itself
+                visit(q, t0 + (t1 - t0) * s / len(samples), i, i if s == len(samples) else None)
+    finally:
+        wc.set_configs({a: wc.home(a) for a in wc.arms})
+        wc.set_object_pose(None)
+
+
 def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
                      within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
     """How close the arms and the carried object come to the cell's obstacle boxes (the boxes
@@ -110,30 +136,44 @@ def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOL
     where an arm holds it, not against a top face it is above (where it is picked or placed, as
     ``collision.clearance`` has it).  What a real cell's margin is judged by (``gmam check``)."""
     wc, tr = workcell, trajectory
-    cols = _arm_columns(wc)
-    P = np.asarray(tr.positions, dtype=float)
     best = None
 
-    def look(q: np.ndarray, t: float, point: int | None = None) -> None:
+    def look(t: float, interval: int, point: int | None) -> None:
         nonlocal best
-        wc.set_configs({a: q[cols[a]] for a in wc.arms})
         carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
         wc.set_object_pose(tr.object_pose(point) if carried else None)
         found = wc.closest_obstacle(within, carried=carried)
         if found is not None and (best is None or found[0] < best[0]):
             best = (*found, t)
 
-    try:
-        if len(P):
-            look(P[0], float(tr.times[0]), 0)
-        for i in range(1, len(P)):
-            samples = interval_samples(P[i - 1], P[i], resolution)
-            t0, t1 = float(tr.times[i - 1]), float(tr.times[i])
-            for s, q in enumerate(samples, 1):  # the last sample is point i itself
-                look(q, t0 + (t1 - t0) * s / len(samples), i if s == len(samples) else None)
-    finally:
-        wc.set_configs({a: wc.home(a) for a in wc.arms})
-        wc.set_object_pose(None)
+    _each_sample(wc, tr, resolution, look)
+    return best
+
+
+def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
+                         within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
+    """How close the arms come to each other (``collision.clearance`` does not pad them): the
+    least exact distance between links of two different arms, as (distance m, link, link,
+    time s), at the samples :func:`closest_approach` looks at; None when no two arms come
+    within ``within`` m.  The hands of two arms that both hold the object at either end of an
+    interval (a handoff) are not counted against each other there: they hold it together."""
+    from .timing import holder_arms
+    wc, tr = workcell, trajectory
+    best = None
+
+    def look(t: float, interval: int, point: int | None) -> None:
+        nonlocal best
+        handing: set[str] = set()
+        if tr.holding:
+            ends = (interval,) if interval == 0 else (interval - 1, interval)
+            holders = [set(holder_arms(tr.holding[k])) for k in ends]
+            if any(len(h) > 1 for h in holders):
+                handing = set().union(*holders)
+        found = wc.closest_between_arms(within, handing)
+        if found is not None and (best is None or found[0] < best[0]):
+            best = (*found, t)
+
+    _each_sample(wc, tr, resolution, look)
     return best
 
 
@@ -207,4 +247,4 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
 
 
 __all__ = ["APPROACH_RANGE", "RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "closest_approach",
-           "mismatch", "trajectory_collisions"]
+           "closest_arm_approach", "mismatch", "trajectory_collisions"]

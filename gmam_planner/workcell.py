@@ -751,6 +751,30 @@ class Workcell:
                         best = (float(c[8]), "object", f"obstacle/{name}")
         return best
 
+    def closest_between_arms(self, within: float, handing: frozenset[str] | set[str] = frozenset()
+                             ) -> tuple[float, str, str] | None:
+        """In the current state, the least distance (m) between links of two different arms,
+        with the two links' names; None when no two arms come within ``within`` m.  When two
+        arms are both in ``handing`` (both hold the object: a handoff), their hand links are not
+        counted against each other: they hold it together."""
+        pb, best = self._pb, None
+        links = {arm: sorted(info.links) for arm, info in self._arm.items()}
+        # (links, 2, 3) bounding boxes: only pairs whose boxes come within range are measured
+        boxes = {arm: np.array([pb.getAABB(self._arm[arm].body, link) for link in links[arm]]) for arm in self.arms}
+        for x, a in enumerate(self.arms):
+            for b in self.arms[x + 1:]:
+                A, B = self._arm[a], self._arm[b]
+                gap = np.maximum(boxes[b][None, :, 0] - boxes[a][:, None, 1], boxes[a][:, None, 0] - boxes[b][None, :, 1])
+                near = np.linalg.norm(np.maximum(gap, 0.0), axis=2) <= within
+                for i, j in zip(*np.nonzero(near)):
+                    li, lj = links[a][i], links[b][j]
+                    if a in handing and b in handing and li in A.hand_links and lj in B.hand_links:
+                        continue
+                    for c in pb.getClosestPoints(A.body, B.body, within, linkIndexA=li, linkIndexB=lj):
+                        if best is None or c[8] < best[0]:
+                            best = (float(c[8]), self._name(A.body, li), self._name(B.body, lj))
+        return best
+
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""
         out = []

@@ -13,7 +13,7 @@ from gmam_planner.bag import write_plan_bag
 from gmam_planner.cell import load_cell
 from gmam_planner.cli import main
 from gmam_planner.geometry import Pose
-from gmam_planner.plan_check import APPROACH_RANGE, check_trajectory, closest_approach
+from gmam_planner.plan_check import APPROACH_RANGE, check_trajectory, closest_approach, closest_arm_approach
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
@@ -172,7 +172,68 @@ def test_gmam_check_prints_the_closest_approach_and_fails_below_min_clearance(tm
     assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "less than --min-clearance" in out
 
 
+def _at_point(wc, tr, i):
+    """The arms at trajectory point i (7 positions per arm, in the cell's arm order)."""
+    wc.set_configs({a: tr.positions[i][7 * k:7 * k + 7] for k, a in enumerate(wc.arms)})
+
+
+def _arm_distance_brute(wc, within):
+    """The least distance between two arms' links, every link pair measured (no bounding-box cull)."""
+    best = None
+    for x, a in enumerate(wc.arms):
+        for b in wc.arms[x + 1:]:
+            A, B = wc._arm[a], wc._arm[b]
+            for i in A.links:
+                for j in B.links:
+                    for c in wc._pb.getClosestPoints(A.body, B.body, within, linkIndexA=i, linkIndexB=j):
+                        best = c[8] if best is None else min(best, c[8])
+    return best
+
+
+def test_closest_between_arms_is_the_least_exact_distance_of_two_arms_links(planned):
+    cell, wc, plan, _, _ = planned
+    tr = plan.trajectory
+    handoff = next(i for i, h in enumerate(tr.holding) if "+" in h)  # both arms hold the object
+    found = 0
+    for i in range(0, len(tr.times), 3):
+        _at_point(wc, tr, i)
+        got, brute = wc.closest_between_arms(0.1), _arm_distance_brute(wc, 0.1)
+        assert (got is None) == (brute is None)
+        if got is not None:
+            found += 1
+            assert got[0] == pytest.approx(brute, abs=1e-9) and got[1] != got[2]
+    assert found > 0
+    # at the handoff the two hands hold the object together: excused, the arms are farther
+    _at_point(wc, tr, handoff)
+    hands = wc.closest_between_arms(0.1)
+    excused = wc.closest_between_arms(0.1, handing={"left", "right"})
+    assert hands is not None and (excused is None or excused[0] > hands[0])
+    wc.set_configs({a: wc.home(a) for a in wc.arms})
+
+
+def test_closest_arm_approach_looks_between_the_points_and_excuses_only_a_handoff(planned, tmp_path, capsys):
+    cell, wc, plan, _, _ = planned
+    d, a, b, t = closest_arm_approach(wc, plan.trajectory)
+    assert 0.0 < d < APPROACH_RANGE and a.startswith("baxter/") and b.startswith("baxter/")
+    assert closest_arm_approach(wc, plan.trajectory, resolution=0.05)[0] >= d
+    assert closest_arm_approach(wc, plan.trajectory, within=d / 2) is None
+    # nobody handing over: the hands at the handoff count (in the plan they are excused there)
+    tr = _copy(plan)
+    handoff = next(i for i, h in enumerate(tr.holding) if "+" in h)
+    _at_point(wc, tr, handoff)
+    hands = wc.closest_between_arms(APPROACH_RANGE)[0]
+    tr.holding = ["left" if h else "" for h in tr.holding]
+    assert closest_arm_approach(wc, tr)[0] <= min(d, hands) + 1e-9
+    bag = _bag(tmp_path, planned)
+    assert main(["check", str(bag), "--params", str(SHELVES), "--min-arm-clearance", f"{d - 0.001:.4f}"]) == 0
+    assert f"closest approach between arms {d * 1000:.1f} mm ({a} to {b} at {t:.2f} s" in capsys.readouterr().out
+    assert main(["check", str(bag), "--params", str(SHELVES), "--min-arm-clearance", f"{d + 0.001:.4f}"]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "less than --min-arm-clearance" in out
+
+
 @pytest.mark.parametrize("argv,fragment", [
+    (["--params", str(SHELVES), "--min-arm-clearance", "0.5"], "parameter '--min-arm-clearance' = 0.5: must be <= 0.1"),
     (["--params", str(CONFIG / "table.yaml")], "parameter '--params'"),
     (["--params", str(SHELVES), "--resolution", "0"], "parameter '--resolution' = 0.0"),
     (["--params", str(SHELVES), "--min-clearance", "-0.01"], "parameter '--min-clearance' = -0.01: must be >= 0.0"),

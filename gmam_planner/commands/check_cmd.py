@@ -16,22 +16,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="fail when an arm or the carried object comes closer than M metres to an obstacle "
                         "box, but for the object a top face it is above (the closest approach is always "
                         "printed; contacts count from 0.1 mm, as everywhere)")
+    p.add_argument("--min-arm-clearance", type=float, default=None, metavar="M",
+                   help="fail when two arms come closer than M metres to each other, but the hands of two "
+                        "arms that hold the object together in a handoff (the closest approach between arms "
+                        "is always printed; the planner keeps no such margin, collision.clearance pads "
+                        "obstacles only)")
 
 
 def run(args: argparse.Namespace) -> int:
     from .replay_cmd import bad_bag, require_bag
     bag = require_bag(args.bag)
-    from ..plan_check import APPROACH_RANGE, check_bag, check_resolution, closest_approach
+    from ..plan_check import APPROACH_RANGE, check_bag, check_resolution, closest_approach, closest_arm_approach
     if args.resolution is not None:
         args.resolution = check_resolution("--resolution", args.resolution)
     from ..bag import BagError
     from ..cell import load_cell
     from ..replay import CellMismatchError
-    from ..workcell import CONTACT_TOLERANCE, Workcell
-    if args.min_clearance is not None:
-        from ..cell import MAX_CLEARANCE
-        from ..params import get_float
-        get_float({"--min-clearance": args.min_clearance}, "--min-clearance", lo=0.0, hi=MAX_CLEARANCE)
+    from ..workcell import Workcell
+    for name, value in (("--min-clearance", args.min_clearance), ("--min-arm-clearance", args.min_arm_clearance)):
+        if value is not None:
+            from ..cell import MAX_CLEARANCE
+            from ..params import get_float
+            get_float({name: value}, name, lo=0.0, hi=MAX_CLEARANCE)
     cell = load_cell(args.params, require_geometry=True)
     if args.resolution is None:
         args.resolution = cell.planner.check_resolution
@@ -39,24 +45,38 @@ def run(args: argparse.Namespace) -> int:
     try:
         problems, tr = check_bag(bag, wc, cell.planner.goal_tolerance, args.resolution)
         approach = closest_approach(wc, tr, args.resolution)
+        arms_approach = closest_arm_approach(wc, tr, args.resolution)
     except CellMismatchError as exc:
         raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
     except BagError as exc:
         raise bad_bag(bag, exc) from None
     finally:
         wc.close()
-    if approach is None:
-        clearance = f"no arm and no carried object comes within {APPROACH_RANGE * 1000:.0f} mm of an obstacle"
-    else:
-        d, link, box, t = approach
-        clearance = f"closest approach to an obstacle {d * 1000:.1f} mm ({link} to {box} at {t:.2f} s)"
-        if args.min_clearance is not None and d < args.min_clearance - CONTACT_TOLERANCE:
-            problems.append(f"{clearance}, less than --min-clearance {args.min_clearance * 1000:.1f} mm")
+    clearance = _report(approach, "closest approach to an obstacle", "",
+                        f"no arm and no carried object comes within {APPROACH_RANGE * 1000:.0f} mm of an obstacle",
+                        "--min-clearance", args.min_clearance, problems)
+    between = _report(arms_approach, "closest approach between arms", "; hands holding together excepted",
+                      f"no two arms come within {APPROACH_RANGE * 1000:.0f} mm of each other",
+                      "--min-arm-clearance", args.min_arm_clearance, problems)
     if problems:
         print(f"FAILED: {bag}: {len(problems)} problem(s)")
         for p in problems:
             print(f"  - {p}")
         return 1
     print(f"OK: {bag}: {len(tr.times)} points, {tr.duration:.2f} s, within the joint and velocity limits, "
-          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}")
+          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}; {between}")
     return 0
+
+
+def _report(found, what: str, note: str, nothing: str, gate: str, minimum: float | None,
+            problems: list[str]) -> str:
+    """One closest-approach line of the report; a problem too when it is below ``gate``'s
+    ``minimum`` (less the contact tolerance every check allows)."""
+    from ..workcell import CONTACT_TOLERANCE
+    if found is None:
+        return nothing
+    d, a, b, t = found
+    line = f"{what} {d * 1000:.1f} mm ({a} to {b} at {t:.2f} s{note})"
+    if minimum is not None and d < minimum - CONTACT_TOLERANCE:
+        problems.append(f"{line}, less than {gate} {minimum * 1000:.1f} mm")
+    return line

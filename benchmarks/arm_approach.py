@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""How close the arms of G_MAM's plans come to each other and to the obstacles.
+
+    python benchmarks/arm_approach.py --params config/shelves.yaml --queries 12
+
+Plans the cell's random queries (``gmam queries``, the same seed) with G_MAM and prints, per
+plan, the closest approach between two arms and to an obstacle box as ``gmam check`` measures
+them (:func:`~gmam_planner.plan_check.closest_arm_approach`, :func:`closest_approach`), the
+stage it falls in, and the seconds each measurement took; then the range over the plans.
+The planner keeps no margin between arms, so this says how much a real cell's handoffs get.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+from gmam_planner.automaton import build_automaton
+from gmam_planner.cell import load_cell
+from gmam_planner.plan_check import closest_approach, closest_arm_approach
+from gmam_planner.planner import Planner, PlanningRequest, Status
+from gmam_planner.preprocess import preprocess
+from gmam_planner.queries import random_queries
+from gmam_planner.workcell import Workcell
+
+
+def _timed(f, *args):
+    t = time.perf_counter()
+    out = f(*args)
+    return out, time.perf_counter() - t
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--params", default="config/shelves.yaml", help="cell parameters file")
+    ap.add_argument("--queries", type=int, default=12)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the queries")
+    ap.add_argument("--timeout", type=float, default=60.0)
+    args = ap.parse_args(argv)
+    cell = load_cell(args.params, require_geometry=True)
+    artifacts, _ = preprocess(cell, progress=False)
+    wc = Workcell(cell)
+    planner = Planner(cell, wc, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h), artifacts)
+    planner.warm_up()
+    arm_mm, arm_s, box_s = [], [], []
+    for q, (start, goal) in enumerate(random_queries(cell, wc, args.queries, args.seed)):
+        result = planner.plan(PlanningRequest(start, goal, 0.0, "gmam", args.timeout, q))
+        if result.status != Status.SUCCESS:
+            print(f"query {q}: {result.status.name.lower()}")
+            continue
+        tr, stages = result.plan.trajectory, result.plan.transitions
+        arms, t_arms = _timed(closest_arm_approach, wc, tr)
+        box, t_box = _timed(closest_approach, wc, tr)
+        arm_s.append(t_arms)
+        box_s.append(t_box)
+        text = "no two arms within 100 mm"
+        if arms is not None:
+            d, a, b, t = arms
+            arm_mm.append(d * 1000)
+            stage = next((s.kind for s in stages if s.start_time <= t <= s.end_time), "-")
+            text = f"arms {d * 1000:.1f} mm ({a} to {b} at {t:.2f} s, in {stage})"
+        print(f"query {q}: {len(tr.times)} points, {'+'.join(s.kind for s in stages)}: {text} [{t_arms:.2f} s]; "
+              f"obstacles {'-' if box is None else f'{box[0] * 1000:.1f} mm'} [{t_box:.2f} s]")
+    wc.close()
+    if arm_mm:
+        print(f"{cell.name}: arms {min(arm_mm):.1f}-{max(arm_mm):.1f} mm apart at their closest over "
+              f"{len(arm_mm)} plans; measuring took {min(arm_s):.2f}-{max(arm_s):.2f} s per plan "
+              f"(obstacles {min(box_s):.2f}-{max(box_s):.2f} s)")
+
+
+if __name__ == "__main__":
+    main()
