@@ -249,3 +249,20 @@ def test_gmam_check_names_bad_arguments(tmp_path, planned, capsys, argv, fragmen
 def test_gmam_check_names_a_folder_that_is_no_bag(tmp_path, capsys):
     assert main(["check", str(tmp_path), "--params", str(SHELVES)]) == 2
     assert "parameter 'BAG'" in capsys.readouterr().err
+
+
+def test_gmam_check_json_carries_the_verdict_problems_and_distances(tmp_path, planned, capsys):
+    import json
+    cell, wc, plan, _, _ = planned
+    bag = _bag(tmp_path, planned)
+    d_arms = closest_arm_approach(wc, plan.trajectory)[0]
+    assert main(["check", str(bag), "--params", str(SHELVES), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] is True and report["problems"] == [] and report["cell"] == "shelves"
+    assert report["points"] == len(plan.trajectory.times)
+    assert report["closest_between_arms"]["distance"] == pytest.approx(d_arms)
+    assert report["closest_obstacle"]["obstacle"].startswith("obstacle/")
+    assert main(["check", str(bag), "--params", str(SHELVES), "--json",
+                 "--min-arm-clearance", f"{d_arms + 0.001:.4f}"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] is False and len(report["problems"]) == 1 and "--min-arm-clearance" in report["problems"][0]

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 from ..params import ParameterError
 
@@ -21,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "arms that hold the object together in a handoff (the closest approach between arms "
                         "is always printed; the planner keeps no such margin, collision.clearance pads "
                         "obstacles only)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (ok, problems, the closest approaches in metres and seconds) "
+                        "instead of the text report; the exit status is the same")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,6 +62,13 @@ def run(args: argparse.Namespace) -> int:
     between = _report(arms_approach, "closest approach between arms", "; hands holding together excepted",
                       f"no two arms come within {APPROACH_RANGE * 1000:.0f} mm of each other",
                       "--min-arm-clearance", args.min_arm_clearance, problems)
+    if args.json:
+        print(json.dumps({
+            "bag": str(bag), "ok": not problems, "problems": problems, "points": len(tr.times),
+            "duration": tr.duration, "resolution": args.resolution, "cell": cell.name,
+            "closest_obstacle": _as_dict(approach, "what", "obstacle"),
+            "closest_between_arms": _as_dict(arms_approach, "link_a", "link_b")}))
+        return 1 if problems else 0
     if problems:
         print(f"FAILED: {bag}: {len(problems)} problem(s)")
         for p in problems:
@@ -80,3 +91,11 @@ def _report(found, what: str, note: str, nothing: str, gate: str, minimum: float
     if minimum is not None and d < minimum - CONTACT_TOLERANCE:
         problems.append(f"{line}, less than {gate} {minimum * 1000:.1f} mm")
     return line
+
+
+def _as_dict(found, first: str, second: str) -> dict | None:
+    """A closest approach (distance m, name, name, time s) for --json; None when none was near."""
+    if found is None:
+        return None
+    d, a, b, t = found
+    return {"distance": d, first: a, second: b, "time": t}
