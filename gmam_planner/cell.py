@@ -22,6 +22,7 @@ RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 MAX_JOBS = 64  # preprocessing.jobs and gmam preprocess --jobs
 MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mistake
 MAX_CLEARANCE = 0.1  # m, collision.clearance: more would leave no room in a shelf
+MAX_ARM_CLEARANCE = 0.05  # m, collision.arm_clearance: more would leave no room for a handoff
 # rad per joint, planner.check_resolution: the step every returned plan is collision-checked at
 # (gmam check's too); no coarser than the search's own 0.05, no finer than 0.1 mm of hand travel
 CHECK_RESOLUTION = 0.01
@@ -116,6 +117,9 @@ class Cell:
     planner: PlannerParams = PlannerParams()
     # m: every robot link keeps this distance from every obstacle box (0 = contact allowed)
     clearance: float = 0.0
+    # m: links of two different arms keep this distance, but the hands of two arms that hold
+    # the object together (0 = contact allowed)
+    arm_clearance: float = 0.0
     params: Params = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -325,7 +329,8 @@ def _parse_max_acceleration(params: Params) -> tuple[float, ...] | None:
 def known_names(arms: tuple[str, ...], robots: tuple[str, ...], obstacles: tuple[str, ...]) -> list[str]:
     """Every parameter name a cell with these arms, robots and obstacles may set."""
     names = ["cell.name", "arms", "k", "sig_s", "sig_h", "robots", "obstacles", "object.size",
-             "object.mass", "surfaces.start", "surfaces.goal", "surfaces.other", "collision.clearance"]
+             "object.mass", "surfaces.start", "surfaces.goal", "surfaces.other", "collision.clearance",
+             "collision.arm_clearance"]
     names += [f"preprocessing.{f.name}" for f in fields(PreprocessingParams)]
     names += [f"planner.{f.name}" for f in fields(PlannerParams)]
     names += [f"robot.{r}.{key}" for r in robots for key in ("model", "base")]
@@ -382,7 +387,8 @@ def cell_from_params(params: Params, require_geometry: bool = False) -> Cell:
         _parse_surfaces(params, "goal", obstacles, True),
         _parse_surfaces(params, "other", obstacles, False),
         _parse_preprocessing(params), _parse_planner(params),
-        get_float(params, "collision.clearance", 0.0, lo=0.0, hi=MAX_CLEARANCE), params=dict(params),
+        get_float(params, "collision.clearance", 0.0, lo=0.0, hi=MAX_CLEARANCE),
+        get_float(params, "collision.arm_clearance", 0.0, lo=0.0, hi=MAX_ARM_CLEARANCE), params=dict(params),
     )
 
 

@@ -239,6 +239,10 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
                     pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
                 if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
                     pairs = "; ".join(f"{p[0]} with {p[1]} ({-p[2] * 1000:.1f} mm deep)" for p in wc.colliding_pairs()[:3])
+                    near = wc.closest_between_arms(wc.arm_clearance, holders) if not pairs and wc.arm_clearance else None
+                    if near is not None:
+                        pairs = (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
+                                 f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")
                     return [f"collision between points {i - 1} and {i} ({tr.times[i - 1]:.2f}-{tr.times[i]:.2f} s): "
                             f"{pairs or 'contact'}"]
     finally:

@@ -185,6 +185,9 @@ class _ArmInfo:
     ik_dofs: int  # that solution's length: every movable joint of the body (other arm, head)
     q: np.ndarray = field(default_factory=lambda: np.zeros(7))
 
+    def __post_init__(self) -> None:
+        self.link_order = tuple(sorted(self.links))  # the rows of Workcell._link_boxes
+
 
 class Workcell:
     """Baxter robots, box obstacles and one box object in a pybullet DIRECT client."""
@@ -289,6 +292,7 @@ class Workcell:
                 np.array([f[11] for f in info]), 1 << (1 + i), [movable.index(j) for j in joints], len(movable))
             for link in links:
                 self._owner[(body, link)] = i
+        self._boxes: dict[str, tuple] = {}  # arm -> (its q's bytes, link boxes, their union)
         # obstacles
         self._obstacle_bodies: dict[str, int] = {}
         for box in cell.obstacles:
@@ -296,6 +300,7 @@ class Workcell:
         # collision.clearance: the arms meet each box grown by the clearance on every side (an
         # invisible shadow), and so does a carried object but above a top face (state_valid)
         self.clearance = float(cell.clearance)
+        self.arm_clearance = float(cell.arm_clearance)  # collision.arm_clearance, checked in state_valid
         self._shadow_bodies: dict[int, str] = {}
         if self.clearance > 0.0:
             for box in cell.obstacles:
@@ -701,7 +706,8 @@ class Workcell:
         ``object_pose`` None hides the object.  ``holding`` maps arm -> grasp; those arms' hand
         links (the wrist link, into which hand and gripper base are merged, and the two
         fingers) may touch the object.  Any other contact with the object, including the
-        object against obstacles, is a collision.
+        object against obstacles, is a collision.  With ``collision.arm_clearance``, two arms
+        closer than it are too (:meth:`arms_apart`), but the hands of two arms in ``holding``.
         """
         if configs:
             self.set_configs(configs)
@@ -729,6 +735,9 @@ class Workcell:
                 if not holding or up > SUPPORT_NORMAL_Z:
                     continue
             return False
+        if self.arm_clearance > 0.0:
+            # two arms both holding the object hand it over: their hands may come closer
+            return self.arms_apart(self.arm_clearance, holding if holding and object_pose is not None else ())
         return True
 
     def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
@@ -751,29 +760,61 @@ class Workcell:
                         best = (float(c[8]), "object", f"obstacle/{name}")
         return best
 
+    def _link_boxes(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """``arm``'s link bounding boxes, (links, 2, 3), and their union, (2, 3), at its current
+        configuration (kept until the arm moves: the other arms stand still in most checks)."""
+        a = self._arm[arm]
+        key = a.q.tobytes()
+        cached = self._boxes.get(arm)
+        if cached is None or cached[0] != key:
+            boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in a.link_order])
+            cached = (key, boxes, np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)]))
+            self._boxes[arm] = cached
+        return cached[1], cached[2]
+
+    def _near_link_pairs(self, within: float, handing):
+        """(arm, arm, link, link) of two different arms whose bounding boxes come within
+        ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
+        def gap(lo_a, hi_a, lo_b, hi_b):
+            return np.linalg.norm(np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0), axis=-1)
+
+        for x, a in enumerate(self.arms):
+            for b in self.arms[x + 1:]:
+                boxes_a, all_a = self._link_boxes(a)
+                boxes_b, all_b = self._link_boxes(b)
+                if gap(all_a[0], all_a[1], all_b[0], all_b[1]) > within:
+                    continue
+                near = gap(boxes_a[:, None, 0], boxes_a[:, None, 1], boxes_b[None, :, 0], boxes_b[None, :, 1]) <= within
+                A, B = self._arm[a], self._arm[b]
+                hands = a in handing and b in handing
+                for i, j in zip(*np.nonzero(near)):
+                    li, lj = A.link_order[i], B.link_order[j]
+                    if not (hands and li in A.hand_links and lj in B.hand_links):
+                        yield A, B, li, lj
+
     def closest_between_arms(self, within: float, handing: frozenset[str] | set[str] = frozenset()
                              ) -> tuple[float, str, str] | None:
         """In the current state, the least distance (m) between links of two different arms,
         with the two links' names; None when no two arms come within ``within`` m.  When two
         arms are both in ``handing`` (both hold the object: a handoff), their hand links are not
         counted against each other: they hold it together."""
-        pb, best = self._pb, None
-        links = {arm: sorted(info.links) for arm, info in self._arm.items()}
-        # (links, 2, 3) bounding boxes: only pairs whose boxes come within range are measured
-        boxes = {arm: np.array([pb.getAABB(self._arm[arm].body, link) for link in links[arm]]) for arm in self.arms}
-        for x, a in enumerate(self.arms):
-            for b in self.arms[x + 1:]:
-                A, B = self._arm[a], self._arm[b]
-                gap = np.maximum(boxes[b][None, :, 0] - boxes[a][:, None, 1], boxes[a][:, None, 0] - boxes[b][None, :, 1])
-                near = np.linalg.norm(np.maximum(gap, 0.0), axis=2) <= within
-                for i, j in zip(*np.nonzero(near)):
-                    li, lj = links[a][i], links[b][j]
-                    if a in handing and b in handing and li in A.hand_links and lj in B.hand_links:
-                        continue
-                    for c in pb.getClosestPoints(A.body, B.body, within, linkIndexA=li, linkIndexB=lj):
-                        if best is None or c[8] < best[0]:
-                            best = (float(c[8]), self._name(A.body, li), self._name(B.body, lj))
+        best = None
+        for A, B, li, lj in self._near_link_pairs(within, handing):
+            for c in pybullet.getClosestPoints(A.body, B.body, within, linkIndexA=li, linkIndexB=lj,
+                                               physicsClientId=self._cid):
+                if best is None or c[8] < best[0]:
+                    best = (float(c[8]), self._name(A.body, li), self._name(B.body, lj))
         return best
+
+    def arms_apart(self, margin: float, handing=frozenset()) -> bool:
+        """No two arms closer than ``margin`` m (less CONTACT_TOLERANCE) in the current state,
+        the hands of two arms both in ``handing`` excepted (``collision.arm_clearance``)."""
+        for A, B, li, lj in self._near_link_pairs(margin, handing):
+            for c in pybullet.getClosestPoints(A.body, B.body, margin, linkIndexA=li, linkIndexB=lj,
+                                               physicsClientId=self._cid):
+                if c[8] < margin - CONTACT_TOLERANCE:
+                    return False
+        return True
 
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""

@@ -218,10 +218,10 @@ def test_bad_planner_settings_name_the_parameter(tmp_path, name, value, fragment
     assert info.value.name == f"planner.{name}" and fragment in str(info.value)
 
 
-def _shelves_with_clearance(tmp_path, value):
+def _shelves_with_clearance(tmp_path, value, name="clearance"):
     import yaml
     doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
-    doc["/**"]["ros__parameters"]["collision"] = {"clearance": value}
+    doc["/**"]["ros__parameters"]["collision"] = {name: value}
     path = tmp_path / "shelves.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
@@ -241,3 +241,19 @@ def test_bad_clearance_names_the_parameter(tmp_path, value, fragment):
     with pytest.raises(ParameterError) as info:
         load_cell(_shelves_with_clearance(tmp_path, value), require_geometry=True)
     assert info.value.name == "collision.clearance" and fragment in str(info.value)
+
+
+def test_arm_clearance_is_off_by_default_and_part_of_the_preprocessing(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.arm_clearance == 0.0
+    cell = load_cell(_shelves_with_clearance(tmp_path, 0.01, "arm_clearance"), require_geometry=True)
+    assert cell.arm_clearance == 0.01 and cell.clearance == 0.0
+    assert cell.digest() != shipped.digest()  # handoffs and grasps are checked with it
+
+
+@pytest.mark.parametrize("value,fragment", [(-0.01, "must be >= 0.0"), (0.06, "must be <= 0.05"),
+                                            ("1cm", "expected a number")])
+def test_bad_arm_clearance_names_the_parameter(tmp_path, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_with_clearance(tmp_path, value, "arm_clearance"), require_geometry=True)
+    assert info.value.name == "collision.arm_clearance" and fragment in str(info.value)

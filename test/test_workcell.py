@@ -277,6 +277,60 @@ def test_clearance_keeps_the_arms_that_far_from_every_obstacle(shelves):
         shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
 
 
+def test_arm_clearance_keeps_two_arms_that_far_apart_but_hands_holding_together(shelves):
+    margin = 0.02
+    padded = Workcell(dataclasses.replace(shelves.cell, arm_clearance=margin))
+    try:
+        rng = np.random.default_rng(5)
+        near = far = 0
+        home = {a: shelves.home(a) for a in shelves.arms}
+        while near < 5 or far < 5:
+            configs = {a: rng.uniform(shelves._arm[a].lo, shelves._arm[a].hi) for a in shelves.arms}
+            if not shelves.state_valid(configs):
+                continue
+            found = shelves.closest_between_arms(0.1)
+            d = np.inf if found is None else found[0]
+            if d < margin - 0.001:  # free, but within the margin
+                near += 1
+                assert not padded.state_valid(configs) and not padded.arms_apart(margin)
+                assert padded.arms_apart(d - 0.001)  # the margin is what decides
+            elif d > margin + 0.001:
+                far += 1
+                assert padded.state_valid(configs) and padded.arms_apart(margin)
+            # an arm alone against the static cell is no business of the margin
+            assert all(padded.arm_valid(a, q) == shelves.arm_valid(a, q) for a, q in configs.items())
+        padded.set_configs(home)
+        shelves.set_configs(home)
+    finally:
+        padded.close()
+
+
+def test_arm_clearance_spares_the_hands_of_a_handoff_not_an_arriving_hand():
+    from conftest import shelves_planning
+    cell, wc, artifacts, _ = shelves_planning()
+    padded = None
+    try:
+        handoff = artifacts.handoffs[0]
+        grasps = [*handoff.first, *handoff.second]
+        configs = {g.arm: g.q for g in grasps}
+        both = {g.arm: artifacts.grasps[g.grasp].gripper_in_object for g in grasps}
+        giver = {handoff.first[0].arm: both[handoff.first[0].arm]}
+        wc.set_configs(configs)
+        d = wc.closest_between_arms(0.1)[0]
+        assert d < 0.05  # the two hands hold the object close together
+        padded = Workcell(dataclasses.replace(cell, arm_clearance=min(0.05, d + 0.01)))
+        # without the margin each of these states is free
+        assert wc.state_valid(configs, handoff.pose, both) and wc.state_valid(configs, handoff.pose, giver)
+        assert wc.state_valid(configs)
+        assert padded.state_valid(configs, handoff.pose, both)  # both hold it: spared
+        assert not padded.state_valid(configs, handoff.pose, giver)  # the other hand is only arriving
+        assert not padded.state_valid(configs)  # nobody holds anything: two arms that close
+    finally:
+        wc.close()
+        if padded is not None:
+            padded.close()
+
+
 def test_merged_model_agrees_with_unmerged_urdf(shelves):
     """Merging fixed links never misses a self/robot collision of the original model."""
     pb = pybullet.connect(pybullet.DIRECT)
