@@ -458,6 +458,7 @@ def meta(config: BenchConfig, cell, wall_time: float, started: float, preprocess
         "refine_factor": cell.planner.refine_factor,
         "overlap_motions": cell.planner.overlap_motions,
         "clearance": cell.clearance,
+        "arm_clearance": cell.arm_clearance,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),
                      "pybullet": _version("pybullet"), "ompl": _version("ompl"), "numpy": _version("numpy"),
                      "python": platform.python_version()},
@@ -582,11 +583,15 @@ def _overlap_note(meta: dict) -> str:
 
 
 def _clearance_note(meta: dict) -> str:
-    if not meta.get("clearance"):
-        return ""
-    return (f" The arms, and the carried object but above a top face, keep {meta['clearance'] * 1000:g} mm "
-            "from every obstacle box (`collision.clearance`; not in the paper), and the random queries are "
-            "those of that cell.")
+    note = ""
+    if meta.get("clearance"):
+        note += (f" The arms, and the carried object but above a top face, keep {meta['clearance'] * 1000:g} mm "
+                 "from every obstacle box (`collision.clearance`; not in the paper), and the random queries are "
+                 "those of that cell.")
+    if meta.get("arm_clearance"):
+        note += (f" Two arms keep {meta['arm_clearance'] * 1000:g} mm from each other, but the hands of two arms "
+                 "holding the object together (`collision.arm_clearance`; not in the paper).")
+    return note
 
 
 def _paper_method(m: str, methods: Sequence[str]) -> str:

@@ -156,7 +156,7 @@ def test_results_schema(small):
     assert {"platform", "cpu_model", "cores", "memory_bytes"} <= set(meta["machine"])
     assert meta["command"].startswith("gmam bench") and meta["wall_time"] > 0
     assert meta["refine_factor"] == 3.0 and meta["overlap_motions"] is False  # the cell's planner settings
-    assert meta["clearance"] == 0.0
+    assert meta["clearance"] == 0.0 and meta["arm_clearance"] == 0.0
     warm = meta["warm_cache"]  # filled once by the parent, loaded by the workers before timing
     assert warm["used"] is True and warm["time"] >= 0 and warm["counts"]["ik"] > 0
     assert Path(warm["manifest"]).is_file() and Path(warm["manifest"]).parent == params.parent / "cache"
@@ -215,6 +215,9 @@ def test_check_resolution_reaches_the_check_and_the_summary(small, monkeypatch):
     assert "collision.clearance" not in md
     padded = bench.summary_markdown({**doc, "meta": {**doc["meta"], "clearance": 0.01}})
     assert "keep 10 mm from every obstacle box (`collision.clearance`" in padded
+    assert "collision.arm_clearance" not in padded
+    apart = bench.summary_markdown({**doc, "meta": {**doc["meta"], "arm_clearance": 0.01}})
+    assert "Two arms keep 10 mm from each other" in apart and "collision.clearance" not in apart
 
 
 def test_summary_counts_plans_that_fail_the_check():
