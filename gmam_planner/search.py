@@ -151,27 +151,48 @@ def steps_to(goal: Node) -> tuple[Node, list[tuple[Node, object]]]:
     return chain[0], [(n, n.transition) for n in chain[1:]]
 
 
+def _kept_grasp(expander: Expander, state: Node, last: MotionSegment, following: MotionSegment
+                ) -> MotionSegment | None:
+    """A one-point segment that holds with every arm of ``state``, where one of them grasped
+    at the end of the transition into it and lets go at the start of the next (a regrasp or a
+    release right after a handoff's grasp).  A segment holds with the arms that hold while it
+    runs, so a grasp shows as the next segment's holding it; here neither neighbour does, and
+    without this point the trajectory's ``holding`` would never name that arm: no gripper
+    close, and the two hands of the handoff not spared by ``collision.arm_clearance``."""
+    if not (set(state.holding) - set(last.holding) - set(following.holding)):
+        return None
+    hold = {a: expander.grasp_pose[g] for a, g in state.holding.items()}
+    return MotionSegment(last.positions[-1:], hold, last.object_pose)
+
+
 def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> Plan:
     """The plan of ``steps`` ((node, transition) pairs from the start, see :func:`steps_to`)."""
-    segments = []
+    lead: list[MotionSegment] = []
     held = expander.query.held
     if held is not None and steps:
         # the first point as it is: that arm holds the object (a first release keeps it so)
         first = steps[0][1].segments[0].positions[:1]
-        segments.append(MotionSegment(first, {held[0]: expander.grasp_pose[held[1]]}, expander.query.start))
-    lead = len(segments)
+        lead.append(MotionSegment(first, {held[0]: expander.grasp_pose[held[1]]}, expander.query.start))
+    pieces: list[list[MotionSegment]] = []  # each transition's segments
     transitions: list[ModeTransition] = []
     t = 0.0
-    for _, tr in steps:
+    for k, (_, tr) in enumerate(steps):
         assert tr is not None
-        segments.extend(tr.segments)
+        if k and tr.segments:
+            kept = _kept_grasp(expander, steps[k - 1][0], pieces[-1][-1], tr.segments[0])
+            if kept is not None:
+                pieces[-1].append(kept)  # the grasp ends the transition that made it
+        pieces.append(list(tr.segments))
         transitions.append(ModeTransition(tr.kind, list(tr.arms), tr.from_state, tr.to_state, t, t + tr.cost,
                                           tr.cost, tr.comment))
         t += tr.cost
+    segments = lead + [seg for piece in pieces for seg in piece]
+    counts = [len(piece) for piece in pieces]
+    lead_count = len(lead)
     statistics.transitions = len(transitions)
     timing = cell_timing(expander.wc)
     if expander.cell.planner.overlap_motions:
-        return _overlapped_plan(expander, steps, segments, lead, transitions, statistics, timing)
+        return _overlapped_plan(expander, counts, segments, lead_count, transitions, statistics, timing)
     if timing.is_paper_model:
         trajectory = time_segments(expander.wc, segments)
         # the paper's path quality, which the search's costs add up to
@@ -181,16 +202,16 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
         # the stages take the trajectory's own times; their costs stay the search's
         ends: list[float] = []
         trajectory = time_segments(expander.wc, segments, timing=timing, segment_ends=ends)
-        i, start = lead, 0.0
-        for tr, stage in zip((tr for _, tr in steps), transitions):
-            i += len(tr.segments)
+        i, start = lead_count, 0.0
+        for count, stage in zip(counts, transitions):
+            i += count
             end = ends[i - 1] if i else 0.0
             stage.start_time, stage.end_time = start, end
             start = end
     return Plan(transitions, trajectory, statistics)
 
 
-def _overlapped_plan(ex: Expander, steps: list, segments: list, lead: int, transitions: list[ModeTransition],
+def _overlapped_plan(ex: Expander, counts: list[int], segments: list, lead: int, transitions: list[ModeTransition],
                      statistics: PlanStatistics, timing) -> Plan:
     """build_plan with planner.overlap_motions: each arm's motion starts as early during the one
     before as the check allows (:mod:`gmam_planner.overlap`).  A stage runs from its first
@@ -211,8 +232,8 @@ def _overlapped_plan(ex: Expander, steps: list, segments: list, lead: int, trans
         return ends[b] if hi == len(times[b]) - 1 else float(times[b][hi])
 
     i = lead
-    for tr, stage in zip((tr for _, tr in steps), transitions):
-        first, i = i, i + len(tr.segments)
+    for count, stage in zip(counts, transitions):
+        first, i = i, i + count
         # its motions can end out of order: one that set off early may finish before the last
         stage.start_time = min(at(j, True) for j in range(first, i))
         stage.end_time = max(at(j, False) for j in range(first, i))

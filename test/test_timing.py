@@ -170,3 +170,35 @@ def test_single_point_and_standstill():
     traj = time_parameterize([MotionSegment(w, {}, Pose.identity())], ARMS, NAMES, VMAX)
     assert traj.duration == 0.0 and len(traj.times) == 1
     assert len(piece_durations(w, VMAX)) == 0
+
+
+def _grasp_then_regrasp(timing=ExecutionTiming()):
+    """The left arm grasps the object the right arm holds (0.5 s approach), then at once lets
+    go to grasp it elsewhere (0.5 s): the segments, as the planner builds them, both hold with
+    the right arm only; search._kept_grasp adds the point where both hold it."""
+    from types import SimpleNamespace
+    from gmam_planner.search import _kept_grasp
+    a = np.zeros(14)
+    b = a.copy()
+    b[4] = 2.0  # left w0: 0.5 s to its grasp
+    c = a.copy()
+    g, at = Pose.identity(), Pose.of((0.5, 0.0, 1.0))
+    approach = MotionSegment(np.array([a, b]), {"right": g}, at)
+    regrasp = MotionSegment(np.array([b, c]), {"right": g}, at)
+    expander = SimpleNamespace(grasp_pose={0: g, 1: g})
+    kept = _kept_grasp(expander, SimpleNamespace(holding={"right": 0, "left": 1}), approach, regrasp)
+    assert kept is not None and set(kept.holding) == {"left", "right"}
+    np.testing.assert_array_equal(kept.positions, [b])
+    # a state whose holders the segments around it already show needs no such point
+    assert _kept_grasp(expander, SimpleNamespace(holding={"right": 0}), approach, regrasp) is None
+    return time_parameterize([approach, kept, regrasp], ARMS, NAMES, VMAX, None, timing=timing), b
+
+
+def test_a_grasp_let_go_at_once_still_closes_the_gripper_at_its_point():
+    traj, b = _grasp_then_regrasp()
+    assert traj.holding.count("left+right") == 1 and traj.duration == pytest.approx(1.0)
+    np.testing.assert_array_equal(traj.positions[traj.holding.index("left+right")], b)
+    traj, b = _grasp_then_regrasp(ExecutionTiming(gripper_time=0.25))
+    i = traj.holding.index("left+right")  # closed for 0.25 s, then open again for 0.25 s
+    assert traj.holding[i - 1:i + 2] == ["right", "left+right", "right"] and traj.duration == pytest.approx(1.5)
+    assert np.array_equal(traj.positions[i - 1], traj.positions[i + 1])
