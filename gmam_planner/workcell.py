@@ -57,6 +57,7 @@ import os
 import site
 import sys
 import xml.etree.ElementTree as ET
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -772,7 +773,7 @@ class Workcell:
             self._boxes[arm] = cached
         return cached[1], cached[2]
 
-    def _near_link_pairs(self, within: float, handing):
+    def _near_link_pairs(self, within: float, handing: Collection[str]):
         """(arm, arm, link, link) of two different arms whose bounding boxes come within
         ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
         def gap(lo_a, hi_a, lo_b, hi_b):
@@ -792,8 +793,7 @@ class Workcell:
                     if not (hands and li in A.hand_links and lj in B.hand_links):
                         yield A, B, li, lj
 
-    def closest_between_arms(self, within: float, handing: frozenset[str] | set[str] = frozenset()
-                             ) -> tuple[float, str, str] | None:
+    def closest_between_arms(self, within: float, handing: Collection[str] = ()) -> tuple[float, str, str] | None:
         """In the current state, the least distance (m) between links of two different arms,
         with the two links' names; None when no two arms come within ``within`` m.  When two
         arms are both in ``handing`` (both hold the object: a handoff), their hand links are not
@@ -806,7 +806,7 @@ class Workcell:
                     best = (float(c[8]), self._name(A.body, li), self._name(B.body, lj))
         return best
 
-    def arms_apart(self, margin: float, handing=frozenset()) -> bool:
+    def arms_apart(self, margin: float, handing: Collection[str] = ()) -> bool:
         """No two arms closer than ``margin`` m (less CONTACT_TOLERANCE) in the current state,
         the hands of two arms both in ``handing`` excepted (``collision.arm_clearance``)."""
         for A, B, li, lj in self._near_link_pairs(margin, handing):
