@@ -43,6 +43,7 @@ from .cell import CHECK_RESOLUTION, MAX_JOBS
 from .params import ParameterError, check_seed
 from .path_profile import mean_stages, profile_markdown, stage_profile
 from .plan import METHODS, duration_seconds
+from .process_pool import stop_now
 from .stdio import quiet_stdout
 
 DEFAULT_METHODS = ("gmam", "random_mmp")
@@ -359,9 +360,7 @@ def solve_in_process(config: BenchConfig, queries) -> list[dict]:
                 bar.update(1)
                 bar.set_postfix_str(f"q{row['query']} {row['method']}: {row['status']}")
     except BaseException:
-        for proc in list(getattr(pool, "_processes", {}).values()):  # do not wait out running plans
-            proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_now(pool)  # do not wait out running plans
         raise
     pool.shutdown(wait=True)
     return _order(rows, config.methods)

@@ -24,6 +24,7 @@ import numpy as np
 from .artifacts import Artifacts
 from .cache import ArtifactCache, cache_key
 from .cell import Cell, expand_path
+from .process_pool import stop_now
 
 logger = logging.getLogger(__name__)
 
@@ -175,7 +176,8 @@ def build_roadmaps(cell: Cell, artifacts: Artifacts, jobs: int, bars: _Bars, wc=
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
     out = {}
-    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(cell, q)) as pool:
+    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(cell, q))
+    try:
         futures = {arm: pool.submit(_worker_build, cell, arm, seeds[arm]) for arm in cell.arms}
         position = {arm: i for i, arm in enumerate(cell.arms)}
         while not all(f.done() for f in futures.values()):
@@ -188,6 +190,10 @@ def build_roadmaps(cell: Cell, artifacts: Artifacts, jobs: int, bars: _Bars, wc=
             out[arm] = f.result()
             n = len(out[arm].vertices)
             bars.update(f"roadmap {arm}", n, n, position[arm])
+    except BaseException:
+        stop_now(pool)  # Ctrl-C, SIGTERM or a failed build: do not wait out the other roadmaps
+        raise
+    pool.shutdown(wait=True)
     return out
 
 

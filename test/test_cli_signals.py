@@ -77,3 +77,39 @@ def test_sigterm_while_waiting_for_the_service_exits_with_a_message(ros_env):
         _reap(proc)
     assert proc.returncode == 143
     assert "gmam plan: terminated" in err and "Traceback" not in err
+
+
+def _descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
+def test_sigterm_while_building_roadmaps_stops_the_workers_at_once_and_caches_nothing(tmp_path):
+    cache = tmp_path / "cache"
+    proc = subprocess.Popen([GMAM, "preprocess", "--params", str(CONFIG / "shelves.yaml"), "--cache-dir", str(cache),
+                             "--jobs", "2", "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 60.0  # the roadmaps are preprocessing's only worker processes
+        while len(workers) < 2 and time.monotonic() < deadline:
+            workers = [p for p in _descendants(proc.pid) if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+            time.sleep(0.2)
+        assert len(workers) == 2, "the roadmap workers did not start"
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        out = proc.communicate(timeout=30.0)[0]
+        took = time.monotonic() - t0
+    finally:
+        _reap(proc)
+        leftover = [pid for pid in workers if _alive(pid)]
+        for pid in leftover:
+            os.kill(pid, signal.SIGKILL)
+    assert proc.returncode == 143 and "gmam preprocess: terminated" in out and "Traceback" not in out
+    assert took < 5.0, f"took {took:.1f} s: it waited for the roadmaps"  # each takes about 9 s
+    assert not leftover, "roadmap workers outlived gmam preprocess"
+    assert not list(cache.glob("*.json")), "a half-done preprocessing left a cache entry"
