@@ -138,8 +138,6 @@ def validate(config: BenchConfig):
     if isinstance(config.jobs, bool) or not isinstance(config.jobs, int) or not 1 <= config.jobs <= MAX_JOBS:
         raise ParameterError("--jobs", config.jobs, f"must be an integer in [1, {MAX_JOBS}]")
     out = Path(config.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError("--out", str(out), "exists and is not a directory")
     from .cell import load_cell
     from .outputs import writable_dir
     try:

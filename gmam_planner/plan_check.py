@@ -152,12 +152,11 @@ def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOL
 
 def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
                          within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
-    """How close the arms come to each other (``collision.clearance`` does not pad them): the
+    """How close the arms come to each other (what ``collision.arm_clearance`` keeps): the
     least exact distance between links of two different arms, as (distance m, link, link,
     time s), at the samples :func:`closest_approach` looks at; None when no two arms come
     within ``within`` m.  The hands of two arms that both hold the object at either end of an
     interval (a handoff) are not counted against each other there: they hold it together."""
-    from .timing import holder_arms
     wc, tr = workcell, trajectory
     best = None
 

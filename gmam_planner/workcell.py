@@ -780,8 +780,8 @@ class Workcell:
             return np.linalg.norm(np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0), axis=-1)
 
         for x, a in enumerate(self.arms):
+            boxes_a, all_a = self._link_boxes(a)
             for b in self.arms[x + 1:]:
-                boxes_a, all_a = self._link_boxes(a)
                 boxes_b, all_b = self._link_boxes(b)
                 if gap(all_a[0], all_a[1], all_b[0], all_b[1]) > within:
                     continue
@@ -793,28 +793,29 @@ class Workcell:
                     if not (hands and li in A.hand_links and lj in B.hand_links):
                         yield A, B, li, lj
 
+    def _arm_distances(self, within: float, handing: Collection[str]):
+        """(distance m, arm, link, arm, link) of every pair of two different arms' links that
+        Bullet finds within ``within`` m, the hands of two arms both in ``handing`` left out."""
+        for A, B, li, lj in self._near_link_pairs(within, handing):
+            for c in pybullet.getClosestPoints(A.body, B.body, within, linkIndexA=li, linkIndexB=lj,
+                                               physicsClientId=self._cid):
+                yield float(c[8]), A, li, B, lj
+
     def closest_between_arms(self, within: float, handing: Collection[str] = ()) -> tuple[float, str, str] | None:
         """In the current state, the least distance (m) between links of two different arms,
         with the two links' names; None when no two arms come within ``within`` m.  When two
         arms are both in ``handing`` (both hold the object: a handoff), their hand links are not
         counted against each other: they hold it together."""
-        best = None
-        for A, B, li, lj in self._near_link_pairs(within, handing):
-            for c in pybullet.getClosestPoints(A.body, B.body, within, linkIndexA=li, linkIndexB=lj,
-                                               physicsClientId=self._cid):
-                if best is None or c[8] < best[0]:
-                    best = (float(c[8]), self._name(A.body, li), self._name(B.body, lj))
-        return best
+        found = min(self._arm_distances(within, handing), key=lambda f: f[0], default=None)
+        if found is None:
+            return None
+        d, A, li, B, lj = found
+        return d, self._name(A.body, li), self._name(B.body, lj)
 
     def arms_apart(self, margin: float, handing: Collection[str] = ()) -> bool:
         """No two arms closer than ``margin`` m (less CONTACT_TOLERANCE) in the current state,
         the hands of two arms both in ``handing`` excepted (``collision.arm_clearance``)."""
-        for A, B, li, lj in self._near_link_pairs(margin, handing):
-            for c in pybullet.getClosestPoints(A.body, B.body, margin, linkIndexA=li, linkIndexB=lj,
-                                               physicsClientId=self._cid):
-                if c[8] < margin - CONTACT_TOLERANCE:
-                    return False
-        return True
+        return all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._arm_distances(margin, handing))
 
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""

@@ -20,8 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-arm-clearance", type=float, default=None, metavar="M",
                    help="fail when two arms come closer than M metres to each other, but the hands of two "
                         "arms that hold the object together in a handoff (the closest approach between arms "
-                        "is always printed; the planner keeps no such margin, collision.clearance pads "
-                        "obstacles only)")
+                        "is always printed; the planner keeps a margin only with collision.arm_clearance)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (ok, problems, the closest approaches in metres and seconds) "
                         "instead of the text report; the exit status is the same")
@@ -34,13 +33,12 @@ def run(args: argparse.Namespace) -> int:
     if args.resolution is not None:
         args.resolution = check_resolution("--resolution", args.resolution)
     from ..bag import BagError
-    from ..cell import load_cell
+    from ..cell import MAX_CLEARANCE, load_cell
+    from ..params import get_float
     from ..replay import CellMismatchError
     from ..workcell import Workcell
     for name, value in (("--min-clearance", args.min_clearance), ("--min-arm-clearance", args.min_arm_clearance)):
         if value is not None:
-            from ..cell import MAX_CLEARANCE
-            from ..params import get_float
             get_float({name: value}, name, lo=0.0, hi=MAX_CLEARANCE)
     cell = load_cell(args.params, require_geometry=True)
     if args.resolution is None:
