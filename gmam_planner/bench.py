@@ -586,8 +586,9 @@ def _clearance_note(meta: dict) -> str:
                  "from every obstacle box (`collision.clearance`; not in the paper), and the random queries are "
                  "those of that cell.")
     if meta.get("arm_clearance"):
-        note += (f" Two arms keep {meta['arm_clearance'] * 1000:g} mm from each other, but the hands of two arms "
-                 "holding the object together (`collision.arm_clearance`; not in the paper).")
+        note += (f" The arms keep {meta['arm_clearance'] * 1000:g} mm from each other, but the hands of two arms "
+                 "holding the object together, and from the robots' bodies (`collision.arm_clearance`; not in "
+                 "the paper).")
     return note
 
 

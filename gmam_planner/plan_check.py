@@ -176,6 +176,26 @@ def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = R
     return best
 
 
+def closest_body_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
+                          within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
+    """How close the arms come to the robots' bodies (torso, pedestal, head, an arm the cell
+    does not use; what ``collision.arm_clearance`` also keeps): the least exact distance, as
+    (distance m, link, body part, time s), at the samples :func:`closest_approach` looks at;
+    None when no arm comes within ``within`` m.  Pairs the robot's SRDF never checks (a
+    shoulder mounted inside the torso) do not count."""
+    wc = workcell
+    best = None
+
+    def look(t: float, interval: int, point: int | None) -> None:
+        nonlocal best
+        found = wc.closest_to_bodies(within)
+        if found is not None and (best is None or found[0] < best[0]):
+            best = (*found, t)
+
+    _each_sample(wc, trajectory, resolution, look)
+    return best
+
+
 def _arm_columns(workcell) -> dict[str, slice]:
     """Each arm's columns of a trajectory's positions (arms in cell order, all with one dof)."""
     dof = len(workcell.joint_names(workcell.arms[0]))
@@ -238,10 +258,11 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
                     pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
                 if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
                     pairs = "; ".join(f"{p[0]} with {p[1]} ({-p[2] * 1000:.1f} mm deep)" for p in wc.colliding_pairs()[:3])
-                    near = wc.closest_between_arms(wc.arm_clearance, holders) if not pairs and wc.arm_clearance else None
-                    if near is not None:
-                        pairs = (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
-                                 f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")
+                    if not pairs and wc.arm_clearance:
+                        near = wc.closest_between_arms(wc.arm_clearance, holders) or wc.closest_to_bodies(wc.arm_clearance)
+                        if near is not None:
+                            pairs = (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
+                                     f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")
                     return [f"collision between points {i - 1} and {i} ({tr.times[i - 1]:.2f}-{tr.times[i]:.2f} s): "
                             f"{pairs or 'contact'}"]
     finally:
@@ -250,4 +271,4 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
 
 
 __all__ = ["APPROACH_RANGE", "RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "closest_approach",
-           "closest_arm_approach", "mismatch", "trajectory_collisions"]
+           "closest_arm_approach", "closest_body_approach", "mismatch", "trajectory_collisions"]

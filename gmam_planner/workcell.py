@@ -248,6 +248,8 @@ class Workcell:
                     merged_disabled.append((ma, mb))
         root_members = members.get("base", [])
         self._proxy_names: dict[int, str] = {}
+        self._proxy_robot: dict[int, int] = {}  # proxy -> the robot body it stands in for
+        proxy_off: set[tuple[int, int]] = set()  # (proxy, link) pairs the SRDF never checks
         for robot in cell.robots:
             x, y, z, yaw = robot.base
             with quiet_stdout():  # Bullet prints every merged link to fd 1
@@ -266,9 +268,11 @@ class Workcell:
                 for proxy in self._make_proxies(body, member):
                     self._owner[(proxy, -1)] = -1
                     self._proxy_names[proxy] = f"{robot.name}/{member}"
+                    self._proxy_robot[proxy] = body
                     for ml, j in link_index.items():
                         if all(frozenset((member, m)) in skip for m in members.get(ml, [ml])):
                             pb.setCollisionFilterPair(proxy, body, -1, j, 0)
+                            proxy_off.add((proxy, j))
             # open fingers, head straight
             for j in range(pb.getNumJoints(body)):
                 nm = pb.getJointInfo(body, j)[1].decode()
@@ -293,7 +297,9 @@ class Workcell:
                 np.array([f[11] for f in info]), 1 << (1 + i), [movable.index(j) for j in joints], len(movable))
             for link in links:
                 self._owner[(body, link)] = i
+        self._body_pairs = self._find_body_pairs(proxy_off, {frozenset(p) for p in merged_disabled})
         self._boxes: dict[str, tuple] = {}  # arm -> (its q's bytes, link boxes, their union)
+        self._body_clear: dict[str, tuple[bytes, bool]] = {}  # arm -> (its q's bytes, _clear_of_bodies)
         # obstacles
         self._obstacle_bodies: dict[str, int] = {}
         for box in cell.obstacles:
@@ -349,6 +355,44 @@ class Workcell:
                 if par in out and j not in out:
                     out.add(j)
                     changed = True
+        return out
+
+    def _find_body_pairs(self, proxy_off: set[tuple[int, int]], merged_off: set[frozenset]) -> dict[str, tuple]:
+        """Per arm, the robots' body parts that ``collision.arm_clearance`` keeps it from:
+        ([(part body, part link)], their bounding boxes (parts, 2, 3), which of those links the
+        SRDF checks against each (parts, links), the arm's links checked against any part).  Parts: the root's proxies (torso, pedestal, ...) and the
+        links with collision geometry that no arm of the cell moves (the head, an arm the cell
+        does not use); pairs the SRDF never checks (a shoulder inside the torso) are left out."""
+        pb = self._pb
+        robots = set(self._robot_bodies.values())
+        parts = [(proxy, -1) for proxy in self._proxy_names]
+        parts += sorted((b, lk) for (b, lk), o in self._owner.items()
+                        if o == -1 and b in robots and lk >= 0 and pb.getCollisionShapeData(b, lk))
+
+        def link_name(body: int, link: int) -> str:
+            return pb.getJointInfo(body, link)[12].decode()
+
+        def checked(part: tuple[int, int], body: int, link: int) -> bool:
+            if not pb.getCollisionShapeData(body, link):
+                return False
+            pbody, plink = part
+            if pbody in self._proxy_robot:
+                return self._proxy_robot[pbody] != body or (pbody, link) not in proxy_off
+            return pbody != body or frozenset((link_name(pbody, plink), link_name(body, link))) not in merged_off
+
+        out: dict[str, tuple] = {}
+        for arm, a in self._arm.items():
+            keep, masks = [], []
+            for part in parts:
+                mask = [checked(part, a.body, link) for link in a.link_order]
+                if any(mask):
+                    keep.append(part)
+                    masks.append(mask)
+            # only the links some part is checked against (forearms to fingers, mostly)
+            mask = np.array(masks, dtype=bool).reshape(len(keep), len(a.link_order))
+            links = tuple(link for link, used in zip(a.link_order, mask.any(axis=0)) if used)
+            boxes = np.array([pb.getAABB(*part) for part in keep]).reshape(-1, 2, 3)
+            out[arm] = (keep, boxes, mask[:, mask.any(axis=0)], links)
         return out
 
     def _make_proxies(self, body: int, link: str) -> list[int]:
@@ -432,7 +476,8 @@ class Workcell:
                 home[arm] = np.clip(q, info.lo, info.hi)
             if all(self.arm_valid(arm, q) for arm, q in home.items()) and self.state_valid(home, None):
                 return home
-        raise WorkcellError(f"no collision-free home configuration in cell '{self.cell.name}'")
+        margin = f" with collision.arm_clearance {self.arm_clearance * 1000:g} mm" if self.arm_clearance else ""
+        raise WorkcellError(f"no collision-free home configuration in cell '{self.cell.name}'{margin}")
 
     def close(self) -> None:
         try:
@@ -697,7 +742,7 @@ class Workcell:
             oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
             if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
                 return False
-        return True
+        return self.arm_clearance <= 0.0 or self._clear_of_bodies(arm)
 
     def state_valid(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
                     holding: dict[str, Pose] | None = None) -> bool:
@@ -738,7 +783,8 @@ class Workcell:
             return False
         if self.arm_clearance > 0.0:
             # two arms both holding the object hand it over: their hands may come closer
-            return self.arms_apart(self.arm_clearance, holding if holding and object_pose is not None else ())
+            return all(self._clear_of_bodies(arm) for arm in self.arms) and \
+                self.arms_apart(self.arm_clearance, holding if holding and object_pose is not None else ())
         return True
 
     def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
@@ -776,9 +822,7 @@ class Workcell:
     def _near_link_pairs(self, within: float, handing: Collection[str]):
         """(arm, arm, link, link) of two different arms whose bounding boxes come within
         ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
-        def gap(lo_a, hi_a, lo_b, hi_b):
-            return np.linalg.norm(np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0), axis=-1)
-
+        gap = _box_gap
         for x, a in enumerate(self.arms):
             boxes_a, all_a = self._link_boxes(a)
             for b in self.arms[x + 1:]:
@@ -816,6 +860,48 @@ class Workcell:
         """No two arms closer than ``margin`` m (less CONTACT_TOLERANCE) in the current state,
         the hands of two arms both in ``handing`` excepted (``collision.arm_clearance``)."""
         return all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._arm_distances(margin, handing))
+
+    def _body_distances(self, arm: str, within: float):
+        """(distance m, link, part body, part link) of every pair of ``arm``'s links and the
+        robots' body parts (:meth:`_find_body_pairs`) that Bullet finds within ``within`` m."""
+        parts, part_boxes, checked, links = self._body_pairs[arm]
+        if not parts:
+            return
+        a = self._arm[arm]
+        boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
+        # one broadcast for every (part, link) box pair: a few numpy calls per check, not per part
+        gaps = np.maximum(np.maximum(part_boxes[:, None, 0] - boxes[None, :, 1],
+                                     boxes[None, :, 0] - part_boxes[:, None, 1]), 0.0)
+        near = checked & (np.einsum("plk,plk->pl", gaps, gaps) <= within * within)
+        for p, i in zip(*np.nonzero(near)):
+            (pbody, plink), link = parts[p], links[i]
+            for c in pybullet.getClosestPoints(a.body, pbody, within, linkIndexA=link, linkIndexB=plink,
+                                               physicsClientId=self._cid):
+                yield float(c[8]), link, pbody, plink
+
+    def _clear_of_bodies(self, arm: str) -> bool:
+        """``arm`` at least ``collision.arm_clearance`` from the robots' bodies, remembered
+        until it moves (state_valid asks for every arm, most of which stand still)."""
+        key = self._arm[arm].q.tobytes()
+        cached = self._body_clear.get(arm)
+        if cached is None or cached[0] != key:
+            margin = self.arm_clearance
+            cached = (key, all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._body_distances(arm, margin)))
+            self._body_clear[arm] = cached
+        return cached[1]
+
+    def closest_to_bodies(self, within: float) -> tuple[float, str, str] | None:
+        """In the current state, the least distance (m) between an arm link and a robot's
+        body (torso, pedestal, head, the links of an arm the cell does not use), with the two
+        names; None when nothing comes within ``within`` m.  Pairs the robot's SRDF never
+        checks (a shoulder mounted inside the torso) do not count."""
+        found = min(((d, arm, link, pbody, plink) for arm in self.arms
+                     for d, link, pbody, plink in self._body_distances(arm, within)),
+                    key=lambda f: f[0], default=None)
+        if found is None:
+            return None
+        d, arm, link, pbody, plink = found
+        return d, self._name(self._arm[arm].body, link), self._name(pbody, plink)
 
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""
@@ -933,6 +1019,11 @@ class Workcell:
 
     def surface_box(self, name: str) -> Box:
         return self.cell.obstacle(name)
+
+
+def _box_gap(lo_a, hi_a, lo_b, hi_b):
+    """The distance between axis-aligned boxes (0 where they overlap), broadcast."""
+    return np.linalg.norm(np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0), axis=-1)
 
 
 def van_der_corput_order(n: int) -> list[int]:

@@ -217,7 +217,8 @@ def test_check_resolution_reaches_the_check_and_the_summary(small, monkeypatch):
     assert "keep 10 mm from every obstacle box (`collision.clearance`" in padded
     assert "collision.arm_clearance" not in padded
     apart = bench.summary_markdown({**doc, "meta": {**doc["meta"], "arm_clearance": 0.01}})
-    assert "Two arms keep 10 mm from each other" in apart and "collision.clearance" not in apart
+    assert "The arms keep 10 mm from each other" in apart and "and from the robots' bodies" in apart
+    assert "collision.clearance" not in apart
 
 
 def test_summary_counts_plans_that_fail_the_check():

@@ -1,5 +1,5 @@
 """collision.clearance and collision.arm_clearance end to end: a cell with one plans, and its
-plan keeps it.
+plan keeps it (arm_clearance: between the arms and from the robot's body).
 
 The shipped shelves cell with ``collision.clearance: 0.01`` (or ``arm_clearance: 0.01``) is
 preprocessed (from the artifact cache, else computed, about 15 s) and planned with G_MAM;
@@ -15,7 +15,7 @@ import yaml
 
 from conftest import CONFIG, shelves_planning
 from gmam_planner.cell import load_cell
-from gmam_planner.plan_check import check_trajectory, closest_approach, closest_arm_approach
+from gmam_planner.plan_check import check_trajectory, closest_approach, closest_arm_approach, closest_body_approach
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
@@ -83,6 +83,8 @@ def test_a_plan_with_arm_clearance_keeps_the_arms_that_far_apart(tmp_path_factor
         plain_wc, plain, plan, home, start, goal = _plan_both(cell, wc, (0, 4), 4)
         assert closest_arm_approach(plain_wc, plain.trajectory)[0] < CLEARANCE
         assert closest_arm_approach(wc, plan.trajectory)[0] >= CLEARANCE - 1e-4
+        body = closest_body_approach(wc, plan.trajectory)  # and from the robot's body
+        assert body is None or body[0] >= CLEARANCE - 1e-4
         # the checker in the padded cell holds the plain plan to the margin, and says so
         problems = check_trajectory(wc, plain.trajectory, home, start, goal, cell.planner.goal_tolerance,
                                     cell.planner.check_resolution, "")

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 
+import numpy as np
 import pytest
 
 from conftest import CONFIG
@@ -13,7 +15,8 @@ from gmam_planner.bag import write_plan_bag
 from gmam_planner.cell import load_cell
 from gmam_planner.cli import main
 from gmam_planner.geometry import Pose
-from gmam_planner.plan_check import APPROACH_RANGE, check_trajectory, closest_approach, closest_arm_approach
+from gmam_planner.plan_check import (APPROACH_RANGE, check_trajectory, closest_approach, closest_arm_approach,
+                                     closest_body_approach)
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.preprocess import preprocess
 from gmam_planner.queries import random_queries
@@ -230,6 +233,56 @@ def test_closest_arm_approach_looks_between_the_points_and_excuses_only_a_handof
     assert main(["check", str(bag), "--params", str(SHELVES), "--min-arm-clearance", f"{d + 0.001:.4f}"]) == 1
     out = capsys.readouterr().out
     assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "less than --min-arm-clearance" in out
+
+
+def _reaching_to_the_body(wc, plan, within=0.03):
+    """The plan with one more motion at its end: the left arm (the object resting at the goal)
+    to a free configuration within ``within`` m of the robot's body (sampled, seeded)."""
+    rng = np.random.default_rng(3)
+    lo, hi = wc.limits("left")
+    while True:
+        q = rng.uniform(lo, hi)
+        if wc.arm_valid("left", q):
+            found = wc.closest_to_bodies(within)
+            if found is not None and found[0] > 0.002:
+                break
+    tr = _copy(plan)
+    last = tr.positions[-1].copy()
+    last[wc.arms.index("left") * 7:wc.arms.index("left") * 7 + 7] = q
+    tr.times = np.append(tr.times, tr.times[-1] + 3.0)
+    tr.positions = np.vstack([tr.positions, last])
+    tr.object_poses = np.vstack([tr.object_poses, tr.object_poses[-1]])
+    tr.holding = [*tr.holding, ""]
+    wc.set_configs({a: wc.home(a) for a in wc.arms})
+    return tr
+
+
+def test_closest_body_approach_is_the_arms_least_distance_to_the_robots_body(planned, tmp_path, capsys):
+    cell, wc, plan, _, _ = planned
+    # this plan keeps its arms away from the robot's body; gmam check says so
+    assert closest_body_approach(wc, plan.trajectory) is None
+    recorded = _bag(tmp_path, planned)
+    assert main(["check", str(recorded), "--params", str(SHELVES)]) == 0
+    assert "; no arm comes within 100 mm of a robot's body" in capsys.readouterr().out
+    assert main(["check", str(recorded), "--params", str(SHELVES), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["closest_to_body"] is None
+    tr = _reaching_to_the_body(wc, plan)
+    d, link, body, t = closest_body_approach(wc, tr)
+    assert 0.0 < d < 0.03 and link.startswith("baxter/") and t > plan.trajectory.duration
+    assert body.split("/")[1] in {"torso", "pedestal", "head", "collision_head_link_1", "collision_head_link_2"}
+    assert closest_body_approach(wc, tr, within=d / 2) is None
+    # (the added motion is no valid plan: one big step, and the arm does not end at home)
+    bag = _bag(tmp_path / "near", planned, tr)
+    assert main(["check", str(bag), "--params", str(SHELVES), "--json", "--min-arm-clearance", f"{d - 0.001:.4f}"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["closest_to_body"] == {"distance": pytest.approx(d), "link": link, "body": body,
+                                         "time": pytest.approx(t)}
+    assert not any("robot's body" in p for p in report["problems"])
+    # --min-arm-clearance gates the approach to a body as well as the one between arms
+    assert main(["check", str(bag), "--params", str(SHELVES), "--json", "--min-arm-clearance", f"{d + 0.001:.4f}"]) == 1
+    problems = json.loads(capsys.readouterr().out)["problems"]
+    assert f"closest approach to a robot's body {d * 1000:.1f} mm ({link} to {body} at {t:.2f} s), less than " \
+           f"--min-arm-clearance {(d + 0.001) * 1000:.1f} mm" in problems
 
 
 @pytest.mark.parametrize("argv,fragment", [

@@ -296,9 +296,70 @@ def test_arm_clearance_keeps_two_arms_that_far_apart_but_hands_holding_together(
                 assert padded.arms_apart(d - 0.001)  # the margin is what decides
             elif d > margin + 0.001:
                 far += 1
-                assert padded.state_valid(configs) and padded.arms_apart(margin)
-            # an arm alone against the static cell is no business of the margin
-            assert all(padded.arm_valid(a, q) == shelves.arm_valid(a, q) for a, q in configs.items())
+                body = shelves.closest_to_bodies(margin)  # the margin keeps the bodies too (below)
+                assert padded.state_valid(configs) == (body is None or body[0] >= margin - 1e-4) and padded.arms_apart(margin)
+            # an arm alone against the static cell answers to the margin only near a robot's body
+            for a, q in configs.items():
+                shelves.set_config(a, q)
+                body = shelves.closest_to_bodies(margin + 0.001)
+                if body is None or body[0] > margin + 0.0005:
+                    assert padded.arm_valid(a, q) == shelves.arm_valid(a, q)
+        padded.set_configs(home)
+        shelves.set_configs(home)
+    finally:
+        padded.close()
+
+
+def _body_distance_brute(wc, within):
+    """The least distance from the arms' links to the robots' body parts, every pair the SRDF
+    checks measured (no bounding-box cull)."""
+    best = None
+    for arm in wc.arms:
+        parts, _, checked, links = wc._body_pairs[arm]
+        for p, (pbody, plink) in enumerate(parts):
+            for i, link in enumerate(links):
+                if checked[p, i]:
+                    for c in wc._pb.getClosestPoints(wc._arm[arm].body, pbody, within, linkIndexA=link,
+                                                     linkIndexB=plink):
+                        best = c[8] if best is None else min(best, c[8])
+    return best
+
+
+def test_arm_clearance_keeps_an_arm_off_the_robots_bodies_but_where_the_srdf_never_checks(shelves):
+    margin = 0.01
+    padded = Workcell(dataclasses.replace(shelves.cell, arm_clearance=margin))
+    try:
+        # the parts: the torso, pedestal and head of the robot; a shoulder mounted inside the
+        # torso is never measured against it, a wrist or a finger is
+        parts, _, checked, links = shelves._body_pairs["left"]
+        names = [shelves._name(*part) for part in parts]
+        assert {"baxter/torso", "baxter/pedestal", "baxter/head"} <= set(names)
+        torso = checked[names.index("baxter/torso")]
+        arm = shelves._arm["left"]
+        measured = {shelves._name(arm.body, link) for link, on in zip(links, torso) if on}
+        assert "baxter/left_wrist" in measured and "baxter/left_upper_shoulder" not in measured
+        home = {a: shelves.home(a) for a in shelves.arms}
+        assert padded.state_valid(home) and all(padded.arm_valid(a, q) for a, q in home.items())
+        shelves.set_configs(home)
+        left_links = {shelves._name(arm.body, link) for link in arm.links}
+        rng = np.random.default_rng(11)
+        near = far = 0
+        while near < 5 or far < 5:
+            q = rng.uniform(arm.lo, arm.hi)
+            if not shelves.arm_valid("left", q):
+                continue
+            found = shelves.closest_to_bodies(0.1)
+            brute = _body_distance_brute(shelves, 0.1)
+            assert (found is None) == (brute is None)
+            d = np.inf if found is None else found[0]
+            if found is not None:
+                assert d == pytest.approx(brute, abs=1e-9) and found[1] in left_links
+            if d < margin - 0.001:  # free, but within the margin of the robot's body
+                near += 1
+                assert not padded.arm_valid("left", q) and not padded.state_valid({"left": q})
+            elif d > margin + 0.001 and (padded.set_config("left", q) or padded.closest_between_arms(margin) is None):
+                far += 1
+                assert padded.arm_valid("left", q) and padded.state_valid({"left": q})
         padded.set_configs(home)
         shelves.set_configs(home)
     finally:

@@ -19,8 +19,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "printed; contacts count from 0.1 mm, as everywhere)")
     p.add_argument("--min-arm-clearance", type=float, default=None, metavar="M",
                    help="fail when two arms come closer than M metres to each other, but the hands of two "
-                        "arms that hold the object together in a handoff (the closest approach between arms "
-                        "is always printed; the planner keeps a margin only with collision.arm_clearance)")
+                        "arms that hold the object together in a handoff, or an arm that close to a robot's "
+                        "body (torso, pedestal, head; both closest approaches are always printed; the planner "
+                        "keeps a margin only with collision.arm_clearance)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (ok, problems, the closest approaches in metres and seconds) "
                         "instead of the text report; the exit status is the same")
@@ -29,7 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from .replay_cmd import bad_bag, require_bag
     bag = require_bag(args.bag)
-    from ..plan_check import APPROACH_RANGE, check_bag, check_resolution, closest_approach, closest_arm_approach
+    from ..plan_check import (APPROACH_RANGE, check_bag, check_resolution, closest_approach, closest_arm_approach,
+                              closest_body_approach)
     if args.resolution is not None:
         args.resolution = check_resolution("--resolution", args.resolution)
     from ..bag import BagError
@@ -48,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         problems, tr = check_bag(bag, wc, cell.planner.goal_tolerance, args.resolution)
         approach = closest_approach(wc, tr, args.resolution)
         arms_approach = closest_arm_approach(wc, tr, args.resolution)
+        body_approach = closest_body_approach(wc, tr, args.resolution)
     except CellMismatchError as exc:
         raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
     except BagError as exc:
@@ -60,12 +63,16 @@ def run(args: argparse.Namespace) -> int:
     between = _report(arms_approach, "closest approach between arms", "; hands holding together excepted",
                       f"no two arms come within {APPROACH_RANGE * 1000:.0f} mm of each other",
                       "--min-arm-clearance", args.min_arm_clearance, problems)
+    bodies = _report(body_approach, "closest approach to a robot's body", "",
+                     f"no arm comes within {APPROACH_RANGE * 1000:.0f} mm of a robot's body",
+                     "--min-arm-clearance", args.min_arm_clearance, problems)
     if args.json:
         print(json.dumps({
             "bag": str(bag), "ok": not problems, "problems": problems, "points": len(tr.times),
             "duration": tr.duration, "resolution": args.resolution, "cell": cell.name,
             "closest_obstacle": _as_dict(approach, "what", "obstacle"),
-            "closest_between_arms": _as_dict(arms_approach, "link_a", "link_b")}))
+            "closest_between_arms": _as_dict(arms_approach, "link_a", "link_b"),
+            "closest_to_body": _as_dict(body_approach, "link", "body")}))
         return 1 if problems else 0
     if problems:
         print(f"FAILED: {bag}: {len(problems)} problem(s)")
@@ -73,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"  - {p}")
         return 1
     print(f"OK: {bag}: {len(tr.times)} points, {tr.duration:.2f} s, within the joint and velocity limits, "
-          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}; {between}")
+          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}; {between}; {bodies}")
     return 0
 
 
