@@ -178,21 +178,24 @@ def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = R
 
 def closest_body_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
                           within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
-    """How close the arms come to the robots' bodies (torso, pedestal, head, an arm the cell
-    does not use; what ``collision.arm_clearance`` also keeps): the least exact distance, as
-    (distance m, link, body part, time s), at the samples :func:`closest_approach` looks at;
-    None when no arm comes within ``within`` m.  Pairs the robot's SRDF never checks (a
-    shoulder mounted inside the torso) do not count."""
-    wc = workcell
+    """How close the arms and the carried object come to the robots' bodies (torso, pedestal,
+    head, an arm the cell does not use; what ``collision.arm_clearance`` also keeps): the least
+    exact distance, as (distance m, link or ``object``, body part, time s), at the samples
+    :func:`closest_approach` looks at (the object where an arm holds it); None when nothing
+    comes within ``within`` m.  Pairs the robot's SRDF never checks (a shoulder mounted inside
+    the torso) do not count."""
+    wc, tr = workcell, trajectory
     best = None
 
     def look(t: float, interval: int, point: int | None) -> None:
         nonlocal best
-        found = wc.closest_to_bodies(within)
+        carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
+        wc.set_object_pose(tr.object_pose(point) if carried else None)
+        found = wc.closest_to_bodies(within, carried=carried)
         if found is not None and (best is None or found[0] < best[0]):
             best = (*found, t)
 
-    _each_sample(wc, trajectory, resolution, look)
+    _each_sample(wc, tr, resolution, look)
     return best
 
 
@@ -259,7 +262,8 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
                 if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
                     pairs = "; ".join(f"{p[0]} with {p[1]} ({-p[2] * 1000:.1f} mm deep)" for p in wc.colliding_pairs()[:3])
                     if not pairs and wc.arm_clearance:
-                        near = wc.closest_between_arms(wc.arm_clearance, holders) or wc.closest_to_bodies(wc.arm_clearance)
+                        near = (wc.closest_between_arms(wc.arm_clearance, holders)
+                                or wc.closest_to_bodies(wc.arm_clearance, carried=bool(holders)))
                         if near is not None:
                             pairs = (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
                                      f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")

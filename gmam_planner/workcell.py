@@ -380,6 +380,8 @@ class Workcell:
                 return self._proxy_robot[pbody] != body or (pbody, link) not in proxy_off
             return pbody != body or frozenset((link_name(pbody, plink), link_name(body, link))) not in merged_off
 
+        # a carried object keeps the margin from every part
+        self._body_parts = (parts, np.array([pb.getAABB(*part) for part in parts]).reshape(-1, 2, 3))
         out: dict[str, tuple] = {}
         for arm, a in self._arm.items():
             keep, masks = [], []
@@ -753,7 +755,8 @@ class Workcell:
         links (the wrist link, into which hand and gripper base are merged, and the two
         fingers) may touch the object.  Any other contact with the object, including the
         object against obstacles, is a collision.  With ``collision.arm_clearance``, two arms
-        closer than it are too (:meth:`arms_apart`), but the hands of two arms in ``holding``.
+        closer than it are too (:meth:`arms_apart`), but the hands of two arms in ``holding``,
+        and so are an arm or a held object that close to a robot's body.
         """
         if configs:
             self.set_configs(configs)
@@ -782,9 +785,13 @@ class Workcell:
                     continue
             return False
         if self.arm_clearance > 0.0:
+            carried = bool(holding) and object_pose is not None
+            if carried and any(d < self.arm_clearance - CONTACT_TOLERANCE
+                               for d, *_ in self._object_body_distances(self.arm_clearance)):
+                return False
             # two arms both holding the object hand it over: their hands may come closer
             return all(self._clear_of_bodies(arm) for arm in self.arms) and \
-                self.arms_apart(self.arm_clearance, holding if holding and object_pose is not None else ())
+                self.arms_apart(self.arm_clearance, holding if carried else ())
         return True
 
     def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
@@ -879,6 +886,17 @@ class Workcell:
                                                physicsClientId=self._cid):
                 yield float(c[8]), link, pbody, plink
 
+    def _object_body_distances(self, within: float):
+        """(distance m, part body, part link) of every robot body part that Bullet finds
+        within ``within`` m of the object (where it was last set)."""
+        parts, part_boxes = self._body_parts
+        lo, hi = (np.array(v) for v in pybullet.getAABB(self._object, -1, physicsClientId=self._cid))
+        for p in np.nonzero(_box_gap(lo, hi, part_boxes[:, 0], part_boxes[:, 1]) <= within)[0]:
+            pbody, plink = parts[p]
+            for c in pybullet.getClosestPoints(self._object, pbody, within, linkIndexB=plink,
+                                               physicsClientId=self._cid):
+                yield float(c[8]), pbody, plink
+
     def _clear_of_bodies(self, arm: str) -> bool:
         """``arm`` at least ``collision.arm_clearance`` from the robots' bodies, remembered
         until it moves (state_valid asks for every arm, most of which stand still)."""
@@ -890,18 +908,17 @@ class Workcell:
             self._body_clear[arm] = cached
         return cached[1]
 
-    def closest_to_bodies(self, within: float) -> tuple[float, str, str] | None:
+    def closest_to_bodies(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
         """In the current state, the least distance (m) between an arm link and a robot's
         body (torso, pedestal, head, the links of an arm the cell does not use), with the two
         names; None when nothing comes within ``within`` m.  Pairs the robot's SRDF never
-        checks (a shoulder mounted inside the torso) do not count."""
-        found = min(((d, arm, link, pbody, plink) for arm in self.arms
-                     for d, link, pbody, plink in self._body_distances(arm, within)),
-                    key=lambda f: f[0], default=None)
-        if found is None:
-            return None
-        d, arm, link, pbody, plink = found
-        return d, self._name(self._arm[arm].body, link), self._name(pbody, plink)
+        checks (a shoulder mounted inside the torso) do not count.  ``carried``: the object
+        (where it was last set) counts too, as ``object``."""
+        found = [(d, self._name(self._arm[arm].body, link), self._name(pbody, plink)) for arm in self.arms
+                 for d, link, pbody, plink in self._body_distances(arm, within)]
+        if carried and self._object_pose is not None:
+            found += [(d, "object", self._name(pbody, plink)) for d, pbody, plink in self._object_body_distances(within)]
+        return min(found, key=lambda f: f[0], default=None)
 
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""

@@ -263,7 +263,7 @@ def test_closest_body_approach_is_the_arms_least_distance_to_the_robots_body(pla
     assert closest_body_approach(wc, plan.trajectory) is None
     recorded = _bag(tmp_path, planned)
     assert main(["check", str(recorded), "--params", str(SHELVES)]) == 0
-    assert "; no arm comes within 100 mm of a robot's body" in capsys.readouterr().out
+    assert "; no arm and no carried object comes within 100 mm of a robot's body" in capsys.readouterr().out
     assert main(["check", str(recorded), "--params", str(SHELVES), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["closest_to_body"] is None
     tr = _reaching_to_the_body(wc, plan)

@@ -325,7 +325,7 @@ def _body_distance_brute(wc, within):
     return best
 
 
-def test_arm_clearance_keeps_an_arm_off_the_robots_bodies_but_where_the_srdf_never_checks(shelves):
+def test_arm_clearance_keeps_arms_and_a_carried_object_off_the_robots_bodies_but_srdf_exceptions(shelves):
     margin = 0.01
     padded = Workcell(dataclasses.replace(shelves.cell, arm_clearance=margin))
     try:
@@ -362,6 +362,17 @@ def test_arm_clearance_keeps_an_arm_off_the_robots_bodies_but_where_the_srdf_nev
                 assert padded.arm_valid("left", q) and padded.state_valid({"left": q})
         padded.set_configs(home)
         shelves.set_configs(home)
+        # the carried object keeps the margin too; an object at rest does not
+        x, y, z, _ = shelves.cell.robots[0].base  # yaw 0: +x is in front of the torso
+        before_torso = Pose.of((x + 0.215, y, z))
+        shelves.set_object_pose(before_torso)
+        d, what, part = shelves.closest_to_bodies(0.05, carried=True)
+        assert what == "object" and part == "baxter/torso" and 0.0 < d < margin - 0.001
+        assert shelves.closest_to_bodies(0.05) is None  # the arms at home are farther
+        held = {"left": Pose.identity()}  # (the grasp is not checked, only who may touch the object)
+        assert shelves.state_valid(home, before_torso, held) and padded.state_valid(home, before_torso)
+        assert not padded.state_valid(home, before_torso, held)
+        shelves.set_object_pose(None)
     finally:
         padded.close()
 

@@ -19,9 +19,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "printed; contacts count from 0.1 mm, as everywhere)")
     p.add_argument("--min-arm-clearance", type=float, default=None, metavar="M",
                    help="fail when two arms come closer than M metres to each other, but the hands of two "
-                        "arms that hold the object together in a handoff, or an arm that close to a robot's "
-                        "body (torso, pedestal, head; both closest approaches are always printed; the planner "
-                        "keeps a margin only with collision.arm_clearance)")
+                        "arms that hold the object together in a handoff, or an arm or the carried object "
+                        "that close to a robot's body (torso, pedestal, head; both closest approaches are "
+                        "always printed; the planner keeps a margin only with collision.arm_clearance)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (ok, problems, the closest approaches in metres and seconds) "
                         "instead of the text report; the exit status is the same")
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
                       f"no two arms come within {APPROACH_RANGE * 1000:.0f} mm of each other",
                       "--min-arm-clearance", args.min_arm_clearance, problems)
     bodies = _report(body_approach, "closest approach to a robot's body", "",
-                     f"no arm comes within {APPROACH_RANGE * 1000:.0f} mm of a robot's body",
+                     f"no arm and no carried object comes within {APPROACH_RANGE * 1000:.0f} mm of a robot's body",
                      "--min-arm-clearance", args.min_arm_clearance, problems)
     if args.json:
         print(json.dumps({
