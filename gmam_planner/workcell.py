@@ -360,7 +360,8 @@ class Workcell:
     def _find_body_pairs(self, proxy_off: set[tuple[int, int]], merged_off: set[frozenset]) -> dict[str, tuple]:
         """Per arm, the robots' body parts that ``collision.arm_clearance`` keeps it from:
         ([(part body, part link)], their bounding boxes (parts, 2, 3), which of those links the
-        SRDF checks against each (parts, links), the arm's links checked against any part).  Parts: the root's proxies (torso, pedestal, ...) and the
+        SRDF checks against each (parts, links), the arm's links checked against any part, their
+        rows in its link_order).  Parts: the root's proxies (torso, pedestal, ...) and the
         links with collision geometry that no arm of the cell moves (the head, an arm the cell
         does not use); pairs the SRDF never checks (a shoulder inside the torso) are left out."""
         pb = self._pb
@@ -392,9 +393,9 @@ class Workcell:
                     masks.append(mask)
             # only the links some part is checked against (forearms to fingers, mostly)
             mask = np.array(masks, dtype=bool).reshape(len(keep), len(a.link_order))
-            links = tuple(link for link, used in zip(a.link_order, mask.any(axis=0)) if used)
+            rows = np.nonzero(mask.any(axis=0))[0]
             boxes = np.array([pb.getAABB(*part) for part in keep]).reshape(-1, 2, 3)
-            out[arm] = (keep, boxes, mask[:, mask.any(axis=0)], links)
+            out[arm] = (keep, boxes, mask[:, rows], tuple(a.link_order[i] for i in rows), rows)
         return out
 
     def _make_proxies(self, body: int, link: str) -> list[int]:
@@ -814,35 +815,44 @@ class Workcell:
                         best = (float(c[8]), "object", f"obstacle/{name}")
         return best
 
-    def _link_boxes(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
-        """``arm``'s link bounding boxes, (links, 2, 3), and their union, (2, 3), at its current
+    def _link_boxes(self, arm: str) -> np.ndarray:
+        """``arm``'s link bounding boxes, (links, 2, 3) in its link_order, at its current
         configuration (kept until the arm moves: the other arms stand still in most checks)."""
+        return self._arm_boxes(arm)[1]
+
+    def _arm_boxes(self, arm: str) -> tuple[bytes, np.ndarray, np.ndarray]:
+        """(the arm's q as bytes, its link boxes, their union (2, 3)), kept until it moves."""
         a = self._arm[arm]
         key = a.q.tobytes()
         cached = self._boxes.get(arm)
         if cached is None or cached[0] != key:
             boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in a.link_order])
-            cached = (key, boxes, np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)]))
+            cached = (key, boxes, np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)]))
             self._boxes[arm] = cached
-        return cached[1], cached[2]
+        return cached
 
     def _near_link_pairs(self, within: float, handing: Collection[str]):
         """(arm, arm, link, link) of two different arms whose bounding boxes come within
         ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
-        gap = _box_gap
-        for x, a in enumerate(self.arms):
-            boxes_a, all_a = self._link_boxes(a)
-            for b in self.arms[x + 1:]:
-                boxes_b, all_b = self._link_boxes(b)
-                if gap(all_a[0], all_a[1], all_b[0], all_b[1]) > within:
-                    continue
-                near = gap(boxes_a[:, None, 0], boxes_a[:, None, 1], boxes_b[None, :, 0], boxes_b[None, :, 1]) <= within
-                A, B = self._arm[a], self._arm[b]
-                hands = a in handing and b in handing
-                for i, j in zip(*np.nonzero(near)):
-                    li, lj = A.link_order[i], B.link_order[j]
-                    if not (hands and li in A.hand_links and lj in B.hand_links):
-                        yield A, B, li, lj
+        cached = [self._arm_boxes(a) for a in self.arms]
+        unions = np.array([c[2] for c in cached])
+        w2 = within * within
+        # squared gaps, no square roots: first between the arms' union boxes, all pairs at once,
+        # then link by link for the pairs of arms that close
+        gaps = np.maximum(np.maximum(unions[None, :, 0] - unions[:, None, 1], unions[:, None, 0] - unions[None, :, 1]), 0.0)
+        close = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
+        for x, y in zip(*np.nonzero(np.triu(close, 1))):
+            a, b = self.arms[x], self.arms[y]
+            boxes_a, boxes_b = cached[x][1], cached[y][1]
+            gaps = np.maximum(np.maximum(boxes_b[None, :, 0] - boxes_a[:, None, 1],
+                                         boxes_a[:, None, 0] - boxes_b[None, :, 1]), 0.0)
+            near = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
+            A, B = self._arm[a], self._arm[b]
+            hands = a in handing and b in handing
+            for i, j in zip(*np.nonzero(near)):
+                li, lj = A.link_order[i], B.link_order[j]
+                if not (hands and li in A.hand_links and lj in B.hand_links):
+                    yield A, B, li, lj
 
     def _arm_distances(self, within: float, handing: Collection[str]):
         """(distance m, arm, link, arm, link) of every pair of two different arms' links that
@@ -871,11 +881,11 @@ class Workcell:
     def _body_distances(self, arm: str, within: float):
         """(distance m, link, part body, part link) of every pair of ``arm``'s links and the
         robots' body parts (:meth:`_find_body_pairs`) that Bullet finds within ``within`` m."""
-        parts, part_boxes, checked, links = self._body_pairs[arm]
+        parts, part_boxes, checked, links, rows = self._body_pairs[arm]
         if not parts:
             return
         a = self._arm[arm]
-        boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
+        boxes = self._link_boxes(arm)[rows]
         # one broadcast for every (part, link) box pair: a few numpy calls per check, not per part
         gaps = np.maximum(np.maximum(part_boxes[:, None, 0] - boxes[None, :, 1],
                                      boxes[None, :, 0] - part_boxes[:, None, 1]), 0.0)
@@ -890,8 +900,9 @@ class Workcell:
         """(distance m, part body, part link) of every robot body part that Bullet finds
         within ``within`` m of the object (where it was last set)."""
         parts, part_boxes = self._body_parts
-        lo, hi = (np.array(v) for v in pybullet.getAABB(self._object, -1, physicsClientId=self._cid))
-        for p in np.nonzero(_box_gap(lo, hi, part_boxes[:, 0], part_boxes[:, 1]) <= within)[0]:
+        lo, hi = np.array(pybullet.getAABB(self._object, -1, physicsClientId=self._cid))
+        gaps = np.maximum(np.maximum(part_boxes[:, 0] - hi, lo - part_boxes[:, 1]), 0.0)
+        for p in np.nonzero(np.einsum("pk,pk->p", gaps, gaps) <= within * within)[0]:
             pbody, plink = parts[p]
             for c in pybullet.getClosestPoints(self._object, pbody, within, linkIndexB=plink,
                                                physicsClientId=self._cid):
@@ -1036,11 +1047,6 @@ class Workcell:
 
     def surface_box(self, name: str) -> Box:
         return self.cell.obstacle(name)
-
-
-def _box_gap(lo_a, hi_a, lo_b, hi_b):
-    """The distance between axis-aligned boxes (0 where they overlap), broadcast."""
-    return np.linalg.norm(np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0), axis=-1)
 
 
 def van_der_corput_order(n: int) -> list[int]:
