@@ -791,8 +791,8 @@ class Workcell:
                                for d, *_ in self._object_body_distances(self.arm_clearance)):
                 return False
             # two arms both holding the object hand it over: their hands may come closer
-            return all(self._clear_of_bodies(arm) for arm in self.arms) and \
-                self.arms_apart(self.arm_clearance, holding if carried else ())
+            return self.arms_apart(self.arm_clearance, holding if carried else ()) and \
+                all(self._clear_of_bodies(arm) for arm in self.arms)
         return True
 
     def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
@@ -885,7 +885,11 @@ class Workcell:
         if not parts:
             return
         a = self._arm[arm]
-        boxes = self._link_boxes(arm)[rows]
+        cached = self._boxes.get(arm)
+        if cached is not None and cached[0] == a.q.tobytes():  # state_valid: arms_apart measured them
+            boxes = cached[1][rows]
+        else:  # arm_valid (roadmaps, motions): only the links the bodies are checked against
+            boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
         # one broadcast for every (part, link) box pair: a few numpy calls per check, not per part
         gaps = np.maximum(np.maximum(part_boxes[:, None, 0] - boxes[None, :, 1],
                                      boxes[None, :, 0] - part_boxes[:, None, 1]), 0.0)
