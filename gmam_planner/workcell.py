@@ -820,14 +820,14 @@ class Workcell:
         configuration (kept until the arm moves: the other arms stand still in most checks)."""
         return self._arm_boxes(arm)[1]
 
-    def _arm_boxes(self, arm: str) -> tuple[bytes, np.ndarray, np.ndarray]:
-        """(the arm's q as bytes, its link boxes, their union (2, 3)), kept until it moves."""
+    def _arm_boxes(self, arm: str) -> tuple[bytes, np.ndarray, tuple]:
+        """(the arm's q as bytes, its link boxes, their union as (lo, hi) lists), kept until it moves."""
         a = self._arm[arm]
         key = a.q.tobytes()
         cached = self._boxes.get(arm)
         if cached is None or cached[0] != key:
             boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in a.link_order])
-            cached = (key, boxes, np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)]))
+            cached = (key, boxes, (boxes[:, 0].min(axis=0).tolist(), boxes[:, 1].max(axis=0).tolist()))
             self._boxes[arm] = cached
         return cached
 
@@ -835,24 +835,24 @@ class Workcell:
         """(arm, arm, link, link) of two different arms whose bounding boxes come within
         ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
         cached = [self._arm_boxes(a) for a in self.arms]
-        unions = np.array([c[2] for c in cached])
         w2 = within * within
-        # squared gaps, no square roots: first between the arms' union boxes, all pairs at once,
-        # then link by link for the pairs of arms that close
-        gaps = np.maximum(np.maximum(unions[None, :, 0] - unions[:, None, 1], unions[:, None, 0] - unions[None, :, 1]), 0.0)
-        close = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
-        for x, y in zip(*np.nonzero(np.triu(close, 1))):
-            a, b = self.arms[x], self.arms[y]
-            boxes_a, boxes_b = cached[x][1], cached[y][1]
-            gaps = np.maximum(np.maximum(boxes_b[None, :, 0] - boxes_a[:, None, 1],
-                                         boxes_a[:, None, 0] - boxes_b[None, :, 1]), 0.0)
-            near = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
-            A, B = self._arm[a], self._arm[b]
-            hands = a in handing and b in handing
-            for i, j in zip(*np.nonzero(near)):
-                li, lj = A.link_order[i], B.link_order[j]
-                if not (hands and li in A.hand_links and lj in B.hand_links):
-                    yield A, B, li, lj
+        for x, (_, boxes_a, (lo_a, hi_a)) in enumerate(cached):
+            for y in range(x + 1, len(cached)):
+                _, boxes_b, (lo_b, hi_b) = cached[y]
+                # the arms' union boxes first, in plain Python (a handful of floats: numpy's
+                # per-call cost would dominate), then link by link for arms that close
+                if sum(max(lo_b[k] - hi_a[k], lo_a[k] - hi_b[k], 0.0) ** 2 for k in range(3)) > w2:
+                    continue
+                gaps = np.maximum(np.maximum(boxes_b[None, :, 0] - boxes_a[:, None, 1],
+                                             boxes_a[:, None, 0] - boxes_b[None, :, 1]), 0.0)
+                near = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
+                a, b = self.arms[x], self.arms[y]
+                A, B = self._arm[a], self._arm[b]
+                hands = a in handing and b in handing
+                for i, j in zip(*np.nonzero(near)):
+                    li, lj = A.link_order[i], B.link_order[j]
+                    if not (hands and li in A.hand_links and lj in B.hand_links):
+                        yield A, B, li, lj
 
     def _arm_distances(self, within: float, handing: Collection[str]):
         """(distance m, arm, link, arm, link) of every pair of two different arms' links that
