@@ -127,6 +127,31 @@ def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> N
         wc.set_object_pose(None)
 
 
+def _closest_over(workcell, trajectory: Trajectory, resolution: float, measure
+                  ) -> tuple[float, str, str, float] | None:
+    """The least of ``measure(interval, point)`` (a (distance m, name, name) or None) over the
+    samples :func:`_each_sample` visits, with the time of its sample appended."""
+    best = None
+
+    def look(t: float, interval: int, point: int | None) -> None:
+        nonlocal best
+        found = measure(interval, point)
+        if found is not None and (best is None or found[0] < best[0]):
+            best = (*found, t)
+
+    _each_sample(workcell, trajectory, resolution, look)
+    return best
+
+
+def _place_carried(workcell, trajectory: Trajectory, point: int | None) -> bool:
+    """Put the object where the trajectory has it at ``point`` if an arm holds it there, else
+    hide it; whether it is carried there (between points it is not looked at)."""
+    tr = trajectory
+    carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
+    workcell.set_object_pose(tr.object_pose(point) if carried else None)
+    return carried
+
+
 def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
                      within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
     """How close the arms and the carried object come to the cell's obstacle boxes (the boxes
@@ -136,18 +161,8 @@ def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOL
     where an arm holds it, not against a top face it is above (where it is picked or placed, as
     ``collision.clearance`` has it).  What a real cell's margin is judged by (``gmam check``)."""
     wc, tr = workcell, trajectory
-    best = None
-
-    def look(t: float, interval: int, point: int | None) -> None:
-        nonlocal best
-        carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
-        wc.set_object_pose(tr.object_pose(point) if carried else None)
-        found = wc.closest_obstacle(within, carried=carried)
-        if found is not None and (best is None or found[0] < best[0]):
-            best = (*found, t)
-
-    _each_sample(wc, tr, resolution, look)
-    return best
+    return _closest_over(wc, tr, resolution, lambda interval, point: wc.closest_obstacle(
+        within, carried=_place_carried(wc, tr, point)))
 
 
 def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
@@ -158,22 +173,17 @@ def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = R
     within ``within`` m.  The hands of two arms that both hold the object at either end of an
     interval (a handoff) are not counted against each other there: they hold it together."""
     wc, tr = workcell, trajectory
-    best = None
 
-    def look(t: float, interval: int, point: int | None) -> None:
-        nonlocal best
+    def measure(interval: int, point: int | None):
         handing: set[str] = set()
         if tr.holding:
             ends = (interval,) if interval == 0 else (interval - 1, interval)
             holders = [set(holder_arms(tr.holding[k])) for k in ends]
             if any(len(h) > 1 for h in holders):
                 handing = set().union(*holders)
-        found = wc.closest_between_arms(within, handing)
-        if found is not None and (best is None or found[0] < best[0]):
-            best = (*found, t)
+        return wc.closest_between_arms(within, handing)
 
-    _each_sample(wc, tr, resolution, look)
-    return best
+    return _closest_over(wc, tr, resolution, measure)
 
 
 def closest_body_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
@@ -185,18 +195,8 @@ def closest_body_approach(workcell, trajectory: Trajectory, resolution: float = 
     comes within ``within`` m.  Pairs the robot's SRDF never checks (a shoulder mounted inside
     the torso) do not count."""
     wc, tr = workcell, trajectory
-    best = None
-
-    def look(t: float, interval: int, point: int | None) -> None:
-        nonlocal best
-        carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
-        wc.set_object_pose(tr.object_pose(point) if carried else None)
-        found = wc.closest_to_bodies(within, carried=carried)
-        if found is not None and (best is None or found[0] < best[0]):
-            best = (*found, t)
-
-    _each_sample(wc, tr, resolution, look)
-    return best
+    return _closest_over(wc, tr, resolution, lambda interval, point: wc.closest_to_bodies(
+        within, carried=_place_carried(wc, tr, point)))
 
 
 def _arm_columns(workcell) -> dict[str, slice]:

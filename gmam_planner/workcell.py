@@ -187,7 +187,7 @@ class _ArmInfo:
     q: np.ndarray = field(default_factory=lambda: np.zeros(7))
 
     def __post_init__(self) -> None:
-        self.link_order = tuple(sorted(self.links))  # the rows of Workcell._link_boxes
+        self.link_order = tuple(sorted(self.links))  # the rows of Workcell._arm_boxes
 
 
 class Workcell:
@@ -297,7 +297,7 @@ class Workcell:
                 np.array([f[11] for f in info]), 1 << (1 + i), [movable.index(j) for j in joints], len(movable))
             for link in links:
                 self._owner[(body, link)] = i
-        self._body_pairs = self._find_body_pairs(proxy_off, {frozenset(p) for p in merged_disabled})
+        self._body_parts, self._body_pairs = self._find_body_pairs(proxy_off, {frozenset(p) for p in merged_disabled})
         self._boxes: dict[str, tuple] = {}  # arm -> (its q's bytes, link boxes, their union)
         self._body_clear: dict[str, tuple[bytes, bool]] = {}  # arm -> (its q's bytes, _clear_of_bodies)
         # obstacles
@@ -357,11 +357,13 @@ class Workcell:
                     changed = True
         return out
 
-    def _find_body_pairs(self, proxy_off: set[tuple[int, int]], merged_off: set[frozenset]) -> dict[str, tuple]:
-        """Per arm, the robots' body parts that ``collision.arm_clearance`` keeps it from:
-        ([(part body, part link)], their bounding boxes (parts, 2, 3), which of those links the
-        SRDF checks against each (parts, links), the arm's links checked against any part, their
-        rows in its link_order).  Parts: the root's proxies (torso, pedestal, ...) and the
+    def _find_body_pairs(self, proxy_off: set[tuple[int, int]], merged_off: set[frozenset]
+                         ) -> tuple[tuple[list, np.ndarray], dict[str, tuple]]:
+        """The robots' body parts that ``collision.arm_clearance`` keeps the arms and a carried
+        object from, ([(part body, part link)], their bounding boxes (parts, 2, 3)); and per arm
+        the parts it is kept from: (those parts, their boxes, which of the arm's links the SRDF
+        checks against each (parts, links), the arm's links checked against any part, their rows
+        in its link_order).  Parts: the root's proxies (torso, pedestal, ...) and the
         links with collision geometry that no arm of the cell moves (the head, an arm the cell
         does not use); pairs the SRDF never checks (a shoulder inside the torso) are left out."""
         pb = self._pb
@@ -381,22 +383,21 @@ class Workcell:
                 return self._proxy_robot[pbody] != body or (pbody, link) not in proxy_off
             return pbody != body or frozenset((link_name(pbody, plink), link_name(body, link))) not in merged_off
 
-        # a carried object keeps the margin from every part
-        self._body_parts = (parts, np.array([pb.getAABB(*part) for part in parts]).reshape(-1, 2, 3))
+        part_boxes = np.array([pb.getAABB(*part) for part in parts]).reshape(-1, 2, 3)
         out: dict[str, tuple] = {}
         for arm, a in self._arm.items():
             keep, masks = [], []
-            for part in parts:
+            for p, part in enumerate(parts):
                 mask = [checked(part, a.body, link) for link in a.link_order]
                 if any(mask):
-                    keep.append(part)
+                    keep.append(p)
                     masks.append(mask)
             # only the links some part is checked against (forearms to fingers, mostly)
             mask = np.array(masks, dtype=bool).reshape(len(keep), len(a.link_order))
             rows = np.nonzero(mask.any(axis=0))[0]
-            boxes = np.array([pb.getAABB(*part) for part in keep]).reshape(-1, 2, 3)
-            out[arm] = (keep, boxes, mask[:, rows], tuple(a.link_order[i] for i in rows), rows)
-        return out
+            out[arm] = ([parts[p] for p in keep], part_boxes[keep], mask[:, rows],
+                        tuple(a.link_order[i] for i in rows), rows)
+        return (parts, part_boxes), out
 
     def _make_proxies(self, body: int, link: str) -> list[int]:
         """Static bodies for the collision elements of URDF link ``link``, merged into the root
@@ -815,13 +816,10 @@ class Workcell:
                         best = (float(c[8]), "object", f"obstacle/{name}")
         return best
 
-    def _link_boxes(self, arm: str) -> np.ndarray:
-        """``arm``'s link bounding boxes, (links, 2, 3) in its link_order, at its current
-        configuration (kept until the arm moves: the other arms stand still in most checks)."""
-        return self._arm_boxes(arm)[1]
-
     def _arm_boxes(self, arm: str) -> tuple[bytes, np.ndarray, tuple]:
-        """(the arm's q as bytes, its link boxes, their union as (lo, hi) lists), kept until it moves."""
+        """(the arm's q as bytes, its link bounding boxes (links, 2, 3) in its link_order, their
+        union as (lo, hi) lists) at its current configuration, kept until the arm moves (the
+        other arms stand still in most checks)."""
         a = self._arm[arm]
         key = a.q.tobytes()
         cached = self._boxes.get(arm)
