@@ -47,14 +47,13 @@ from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
 from .request import (HELD_ANGLE_TOLERANCE, HELD_POSITION_TOLERANCE, PlanningRequest, RequestError,
-                      away_from_home, start_configurations)
+                      away_from_home, checked_pose, limit_or_default, start_configurations)
 from .roadmap import RoadmapGraph
 from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
 from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
 from .search_types import GOAL_POSE, START_POSE, Deadline, Query, SearchTimeout
 from .timing import workcell_joint_names
 
-QUATERNION_TOLERANCE = 1e-3
 REST_HEIGHT_TOLERANCE = 0.01  # m, bottom face vs (surface top + 2 mm)
 FALLBACK_SAMPLES = 500  # RRT-Connect budget where the roadmap fails at the query's poses
 REST_GAP = 0.002  # stable poses sit 2 mm above their surface
@@ -186,21 +185,9 @@ class Planner:
 
     def _check_pose(self, field: str, pose, resting: bool = True) -> Pose:
         try:
-            p = np.asarray(pose.position, dtype=float).reshape(-1)
-            q = np.asarray(pose.orientation, dtype=float).reshape(-1)
-        except (AttributeError, TypeError, ValueError):
+            pose = checked_pose(field, pose.position, pose.orientation)
+        except AttributeError:
             raise RequestError(field, "not a pose (position (3,), orientation xyzw (4,))")
-        if p.shape != (3,) or q.shape != (4,):
-            raise RequestError(field, f"expected position (3,) and orientation (4,), got {p.shape} and {q.shape}")
-        if not np.all(np.isfinite(p)):
-            raise RequestError(field, f"position has non-finite values {p.tolist()}")
-        if not np.all(np.isfinite(q)):
-            raise RequestError(field, f"orientation has non-finite values {q.tolist()}")
-        norm = float(np.linalg.norm(q))
-        if abs(norm - 1.0) > QUATERNION_TOLERANCE:
-            raise RequestError(field, f"orientation is not a unit quaternion (norm {norm:.6g}, "
-                                      f"tolerance {QUATERNION_TOLERANCE})")
-        pose = Pose(p.copy(), q / norm)
         if resting:
             self._check_resting(field, pose)
         return pose
@@ -287,18 +274,6 @@ class Planner:
         """The colliding pairs of the workcell's last checked state, for a message."""
         return "; ".join(sorted({" with ".join(sorted(p[:2])) for p in self.wc.colliding_pairs()})) or "contact"
 
-    @staticmethod
-    def _number(field: str, value, default: float) -> float:
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise RequestError(field, f"expected a number, got {value!r}")
-        if not math.isfinite(v):
-            raise RequestError(field, f"must be finite, got {v}")
-        if v < 0:
-            raise RequestError(field, f"must be >= 0 (0 = default), got {v}")
-        return v if v > 0 else default
-
     # ---- planning ------------------------------------------------------------------------
 
     def plan(self, request: PlanningRequest) -> PlanResult:
@@ -325,8 +300,8 @@ class Planner:
         method = "gmam" if method in ("", None) else method
         if method not in METHODS:
             raise RequestError("method", f"unknown method {method!r} (expected one of {', '.join(METHODS)})")
-        timeout = self._number("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
-        tolerance = self._number("goal_tolerance", getattr(req, "goal_tolerance", 0.0), self.cell.planner.goal_tolerance)
+        timeout = limit_or_default("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
+        tolerance = limit_or_default("goal_tolerance", getattr(req, "goal_tolerance", 0.0), self.cell.planner.goal_tolerance)
         try:
             seed = int(getattr(req, "seed", 0))
         except (TypeError, ValueError):

@@ -20,6 +20,7 @@ AT_HOME = 1e-6  # rad: an arm this close to home in every joint is at home
 # object at object_start (a pose estimate of the object in the hand is this good)
 HELD_POSITION_TOLERANCE = 0.02  # m
 HELD_ANGLE_TOLERANCE = 0.2  # rad
+QUATERNION_TOLERANCE = 1e-3  # how far from 1 a pose's orientation norm may be
 
 
 @dataclass
@@ -41,6 +42,46 @@ class RequestError(ValueError):
     def __init__(self, field: str, reason: str):
         self.field, self.reason = field, reason
         super().__init__(f"{field}: {reason}")
+
+
+def checked_pose(field: str, position, orientation) -> Pose:
+    """A pose from a position (3,) and an xyzw orientation (4,), the orientation normalised.
+
+    Raises :class:`RequestError` (``field``) for other shapes, non-finite values or an
+    orientation whose norm is not 1 within :data:`QUATERNION_TOLERANCE`.
+    """
+    try:
+        p = np.asarray(position, dtype=float).reshape(-1)
+        q = np.asarray(orientation, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise RequestError(field, "not a pose (position (3,), orientation xyzw (4,))")
+    if p.shape != (3,) or q.shape != (4,):
+        raise RequestError(field, f"expected position (3,) and orientation (4,), got {p.shape} and {q.shape}")
+    if not np.all(np.isfinite(p)):
+        raise RequestError(field, f"position has non-finite values {p.tolist()}")
+    if not np.all(np.isfinite(q)):
+        raise RequestError(field, f"orientation has non-finite values {q.tolist()}")
+    norm = float(np.linalg.norm(q))
+    if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+        raise RequestError(field, f"orientation is not a unit quaternion (norm {norm:.6g}, "
+                                  f"tolerance {QUATERNION_TOLERANCE})")
+    return Pose(p.copy(), q / norm)
+
+
+def limit_or_default(field: str, value, default: float) -> float:
+    """A request's time limit or tolerance: ``value`` when > 0, ``default`` when 0.
+
+    Raises :class:`RequestError` (``field``) for a value that is not a finite number >= 0.
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise RequestError(field, f"expected a number, got {value!r}")
+    if not math.isfinite(v):
+        raise RequestError(field, f"must be finite, got {v}")
+    if v < 0:
+        raise RequestError(field, f"must be >= 0 (0 = default), got {v}")
+    return v if v > 0 else default
 
 
 def start_configurations(workcell, arms: Sequence[str], home: dict[str, np.ndarray],
@@ -92,4 +133,5 @@ def away_from_home(configs: dict[str, np.ndarray], home: dict[str, np.ndarray]) 
     return [a for a, q in configs.items() if float(np.max(np.abs(q - home[a]))) > AT_HOME]
 
 
-__all__ = ["AT_HOME", "PlanningRequest", "RequestError", "away_from_home", "start_configurations"]
+__all__ = ["AT_HOME", "QUATERNION_TOLERANCE", "PlanningRequest", "RequestError", "away_from_home", "checked_pose",
+           "limit_or_default", "start_configurations"]

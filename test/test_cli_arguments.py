@@ -23,10 +23,24 @@ OLD_BAG = Path(__file__).parent / "data" / "bag_2d246e0"  # joints of robots bax
     (["--params", SHELVES, *POSES, "--start-arm", "left=1,2,3"], "expected 7 joint positions"),
     (["--params", SHELVES, *POSES, "--start-arm", "elbow=1,2,3,4,5,6,7"], "ARM one of left, right"),
     ([*POSES, "--start-arm", "left=1,2,3,4,5,6,7"], "needs --params"),
+    (["--start", "nan,1.10,0.822", "--goal", "0.47,-0.96,0.772"], "parameter '--start' = 'nan,1.10,0.822': "
+                                                                   "position has non-finite values"),
+    (["--start", "0.55,1.10,0.822", "--goal", "0.47,-0.96,0.772,0,0,1,1"],
+     "parameter '--goal' = '0.47,-0.96,0.772,0,0,1,1': orientation is not a unit quaternion"),
+    ([*POSES, "--timeout", "-1"], "parameter '--timeout' = -1.0: must be >= 0"),
+    ([*POSES, "--timeout", "inf"], "parameter '--timeout' = inf: must be finite"),
+    ([*POSES, "--tolerance", "nan"], "parameter '--tolerance' = nan: must be finite"),
+    ([*POSES, "--method", "rrt"], "parameter '--method' = 'rrt': expected one of gmam, random_mmp"),
 ])
 def test_bad_plan_arguments_are_named(capsys, argv, fragment):
     assert main(["plan", *argv, "--wait", "0"]) == 2
-    assert fragment in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+
+
+def test_a_negative_wait_is_named(capsys):
+    assert main(["plan", *POSES, "--wait", "-5"]) == 2
+    assert "parameter '--wait' = -5.0" in capsys.readouterr().err
 
 
 def test_a_bag_with_its_recording_missing_is_named(tmp_path, capsys):

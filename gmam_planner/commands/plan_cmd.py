@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from ..params import ParameterError, check_seed
 from ..plan import duration_seconds, statistics_fields, statistics_from
@@ -100,7 +101,40 @@ def start_state(cell, items: list[str]) -> dict[str, float]:
     return out
 
 
+def _pose(text: str, name: str):
+    """The pose ``--start`` or ``--goal`` gives, checked as the service checks it (finite values,
+    a unit quaternion), so a bad one is named before waiting for the service."""
+    from ..request import RequestError, checked_pose
+    from ..ros_client import pose_from_values
+    try:
+        pose = pose_from_values(_values(text, name))
+        return checked_pose(name, pose.position, pose.orientation)
+    except ParameterError:
+        raise
+    except RequestError as exc:
+        raise ParameterError(name, text, exc.reason) from None
+    except ValueError as exc:  # the wrong count of numbers
+        raise ParameterError(name, text, str(exc)) from None
+
+
+def _checked_arguments(args: argparse.Namespace) -> None:
+    from ..plan import METHODS
+    from ..request import RequestError, limit_or_default
+    if args.method not in METHODS:
+        raise ParameterError("--method", args.method, f"expected one of {', '.join(METHODS)}")
+    for name, value in (("--timeout", args.timeout), ("--tolerance", args.tolerance)):
+        try:
+            limit_or_default(name, value, 0.0)
+        except RequestError as exc:
+            raise ParameterError(name, value, exc.reason) from None
+    if not math.isfinite(args.wait) or args.wait < 0:
+        raise ParameterError("--wait", args.wait, "must be a finite number of seconds >= 0")
+    check_seed("--seed", args.seed)
+
+
 def run(args: argparse.Namespace) -> int:
+    _checked_arguments(args)
+    start, goal = _pose(args.start, "--start"), _pose(args.goal, "--goal")
     cell = None
     if args.params:
         from ..cell import load_cell
@@ -108,13 +142,7 @@ def run(args: argparse.Namespace) -> int:
     if args.start_arm and cell is None:
         raise ParameterError("--start-arm", args.start_arm, "needs --params (the cell names the arms' joints)")
     state = start_state(cell, args.start_arm) if args.start_arm else None
-    check_seed("--seed", args.seed)
-    from ..ros_client import PlanClient, make_request, pose_from_values
-    try:
-        start = pose_from_values(_values(args.start, "--start"))
-        goal = pose_from_values(_values(args.goal, "--goal"))
-    except ValueError as exc:
-        raise ParameterError("--start/--goal", f"{args.start} / {args.goal}", str(exc)) from None
+    from ..ros_client import PlanClient, make_request
     client = PlanClient()
     try:
         if not client.wait(args.wait):
