@@ -51,13 +51,9 @@ jump over a 2 cm shelf board; use 0.02 rad where the hand moves near the boards.
 """
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
-import site
-import sys
 import xml.etree.ElementTree as ET
-from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -69,18 +65,16 @@ with quiet_stdout((1, 2)):  # the module prints its build time on import
     import pybullet
     from pybullet_utils import bullet_client
 
+from .baxter_model import BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, find_share_dir, merged_links, srdf_disabled_pairs
 from .cell import ARM_JOINTS, Box, Cell
+from .distances import CONTACT_TOLERANCE, SUPPORT_NORMAL_Z, DistanceQueries
 from .geometry import Pose, yaw_quat
 
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
-CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (m)
 CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-contacts (default 0.02)
 # collider classes of the filter modes besides the owners (-1 static, i arm, -2 object): with
 # collision.clearance, the obstacle boxes (object only) and their grown shadows (arms only)
 SHADOWED, SHADOWS = -4, -5
-# a carried object's contact with a shadow whose normal points up this much (within 25 degrees
-# of vertical) is with the top face it is above: no clearance there, it is picked or placed
-SUPPORT_NORMAL_Z = 0.9
 HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
 MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used
 # Joint damping for IK along short Cartesian lines (each solve seeded by the previous point).
@@ -90,9 +84,6 @@ MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its fi
 # Solves from far seeds keep the default: its heavy damping keeps them near the seed, and
 # plans built on undamped grasp solutions were longer (shelves, 12 queries).
 IK_LINE_DAMPING = 0.01
-BAXTER_URDF = "example-robot-data/robots/baxter_description/urdf/baxter.urdf"
-BAXTER_SRDF = "example-robot-data/robots/baxter_description/srdf/baxter_manipulation.srdf"
-FINGER_OPEN = 0.020833
 
 # Candidate rest configurations (s0, s1, e0, e1, w0, w1, w2) for the left arm; the right arm
 # mirrors s0, e0, w0, w2.  The first one that is collision-free in the cell is home.
@@ -106,66 +97,6 @@ _HOME_CANDIDATES_LEFT = (
 
 class WorkcellError(RuntimeError):
     pass
-
-
-def find_share_dir() -> Path:
-    """The ``cmeel.prefix/share`` directory that holds example-robot-data's Baxter."""
-    candidates: list[Path] = []
-    spec = importlib.util.find_spec("example_robot_data")
-    if spec is not None and spec.origin:
-        # .../site-packages/cmeel.prefix/lib/python3.x/site-packages/example_robot_data/__init__.py
-        # or a plain package next to cmeel.prefix
-        for parent in Path(spec.origin).resolve().parents:
-            candidates.append(parent / "cmeel.prefix" / "share")
-            if parent.name == "cmeel.prefix":
-                candidates.append(parent / "share")
-    dirs = list(sys.path)
-    try:
-        dirs += site.getsitepackages() + [site.getusersitepackages()]
-    except AttributeError:  # virtualenv's old site module
-        pass
-    for d in dirs:
-        if d:
-            candidates.append(Path(d) / "cmeel.prefix" / "share")
-    for c in candidates:
-        if (c / BAXTER_URDF).is_file():
-            return c
-    raise WorkcellError(
-        "Baxter model not found: expected <site-packages>/cmeel.prefix/share/" + BAXTER_URDF
-        + " (pip install example-robot-data==6.0.0)")
-
-
-def _merged_links(urdf: Path) -> tuple[dict[str, str], dict[str, Pose], set[str]]:
-    """With ``URDF_MERGE_FIXED_LINKS`` every link hanging off a fixed joint is merged into its
-    nearest ancestor behind a moving joint (or the root).  Returns link -> merged link, the
-    pose of each link in its merged link's frame, and the links with collision geometry."""
-    root = ET.parse(urdf).getroot()
-    parent: dict[str, tuple[str, str, Pose]] = {}
-    for j in root.findall("joint"):
-        origin = j.find("origin")
-        xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
-        rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
-        parent[j.find("child").get("link")] = (j.find("parent").get("link"), j.get("type"),
-                                               Pose.of(xyz, pybullet.getQuaternionFromEuler(rpy)))
-    with_collision = {lk.get("name") for lk in root.findall("link") if lk.find("collision") is not None}
-    merged: dict[str, str] = {}
-    offset: dict[str, Pose] = {}
-    for link in [lk.get("name") for lk in root.findall("link")]:
-        cur, pose = link, Pose.identity()
-        while cur in parent and parent[cur][1] == "fixed":
-            par, _, origin = parent[cur]
-            pose = origin * pose
-            cur = par
-        merged[link], offset[link] = cur, pose
-    return merged, offset, with_collision
-
-
-def _srdf_disabled_pairs(path: Path) -> dict[frozenset, str]:
-    """The SRDF's disable_collisions pairs -> reason (Adjacent, Default, Never ...)."""
-    root = ET.parse(path).getroot()
-    strip = lambda s: s.split("/", 1)[1] if "/" in s else s  # noqa: E731
-    return {frozenset((strip(e.get("link1")), strip(e.get("link2")))): e.get("reason", "")
-            for e in root.iter("disable_collisions")}
 
 
 @dataclass
@@ -190,7 +121,7 @@ class _ArmInfo:
         self.link_order = tuple(sorted(self.links))  # the rows of Workcell._arm_boxes
 
 
-class Workcell:
+class Workcell(DistanceQueries):
     """Baxter robots, box obstacles and one box object in a pybullet DIRECT client."""
 
     def __init__(self, cell: Cell):
@@ -223,8 +154,8 @@ class Workcell:
         # (body, link) -> owner: -1 static, i arm index, -2 object
         self._owner: dict[tuple[int, int], int] = {}
         self._robot_bodies: dict[str, int] = {}
-        srdf = _srdf_disabled_pairs(self._share / BAXTER_SRDF)  # pair -> reason
-        merged, self._link_offset, with_col = _merged_links(self._share / BAXTER_URDF)
+        srdf = srdf_disabled_pairs(self._share / BAXTER_SRDF)  # pair -> reason
+        merged, self._link_offset, with_col = merged_links(self._share / BAXTER_URDF)
         self._merged = merged
         members: dict[str, list[str]] = {}
         for link, m in merged.items():
@@ -356,48 +287,6 @@ class Workcell:
                     out.add(j)
                     changed = True
         return out
-
-    def _find_body_pairs(self, proxy_off: set[tuple[int, int]], merged_off: set[frozenset]
-                         ) -> tuple[tuple[list, np.ndarray], dict[str, tuple]]:
-        """The robots' body parts that ``collision.arm_clearance`` keeps the arms and a carried
-        object from, ([(part body, part link)], their bounding boxes (parts, 2, 3)); and per arm
-        the parts it is kept from: (those parts, their boxes, which of the arm's links the SRDF
-        checks against each (parts, links), the arm's links checked against any part, their rows
-        in its link_order).  Parts: the root's proxies (torso, pedestal, ...) and the
-        links with collision geometry that no arm of the cell moves (the head, an arm the cell
-        does not use); pairs the SRDF never checks (a shoulder inside the torso) are left out."""
-        pb = self._pb
-        robots = set(self._robot_bodies.values())
-        parts = [(proxy, -1) for proxy in self._proxy_names]
-        parts += sorted((b, lk) for (b, lk), o in self._owner.items()
-                        if o == -1 and b in robots and lk >= 0 and pb.getCollisionShapeData(b, lk))
-
-        def link_name(body: int, link: int) -> str:
-            return pb.getJointInfo(body, link)[12].decode()
-
-        def checked(part: tuple[int, int], body: int, link: int) -> bool:
-            if not pb.getCollisionShapeData(body, link):
-                return False
-            pbody, plink = part
-            if pbody in self._proxy_robot:
-                return self._proxy_robot[pbody] != body or (pbody, link) not in proxy_off
-            return pbody != body or frozenset((link_name(pbody, plink), link_name(body, link))) not in merged_off
-
-        part_boxes = np.array([pb.getAABB(*part) for part in parts]).reshape(-1, 2, 3)
-        out: dict[str, tuple] = {}
-        for arm, a in self._arm.items():
-            keep, masks = [], []
-            for p, part in enumerate(parts):
-                mask = [checked(part, a.body, link) for link in a.link_order]
-                if any(mask):
-                    keep.append(p)
-                    masks.append(mask)
-            # only the links some part is checked against (forearms to fingers, mostly)
-            mask = np.array(masks, dtype=bool).reshape(len(keep), len(a.link_order))
-            rows = np.nonzero(mask.any(axis=0))[0]
-            out[arm] = ([parts[p] for p in keep], part_boxes[keep], mask[:, rows],
-                        tuple(a.link_order[i] for i in rows), rows)
-        return (parts, part_boxes), out
 
     def _make_proxies(self, body: int, link: str) -> list[int]:
         """Static bodies for the collision elements of URDF link ``link``, merged into the root
@@ -796,143 +685,6 @@ class Workcell:
                 all(self._clear_of_bodies(arm) for arm in self.arms)
         return True
 
-    def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
-        """In the current state, the least distance (m) between an arm link and an obstacle box
-        (the box itself, not its clearance shadow), with the link's and the box's names; None
-        when nothing is within ``within`` m.  Negative: that deep inside.  ``carried``: the
-        object (where it was last set) counts too, but not against a top face it is above, as
-        ``collision.clearance`` has it."""
-        best = None
-        for body in sorted({info.body for info in self._arm.values()}):
-            for name, box in self._obstacle_bodies.items():
-                for c in self._pb.getClosestPoints(body, box, within):
-                    if self._owner.get((body, c[3]), -1) >= 0 and (best is None or c[8] < best[0]):
-                        best = (float(c[8]), self._name(body, c[3]), f"obstacle/{name}")
-        if carried and self._object_pose is not None:
-            for name, box in self._obstacle_bodies.items():
-                for c in self._pb.getClosestPoints(self._object, box, within):
-                    # c[7]: the normal on the box, towards the object
-                    if c[7][2] <= SUPPORT_NORMAL_Z and (best is None or c[8] < best[0]):
-                        best = (float(c[8]), "object", f"obstacle/{name}")
-        return best
-
-    def _arm_boxes(self, arm: str) -> tuple[bytes, np.ndarray, tuple]:
-        """(the arm's q as bytes, its link bounding boxes (links, 2, 3) in its link_order, their
-        union as (lo, hi) lists) at its current configuration, kept until the arm moves (the
-        other arms stand still in most checks)."""
-        a = self._arm[arm]
-        key = a.q.tobytes()
-        cached = self._boxes.get(arm)
-        if cached is None or cached[0] != key:
-            boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in a.link_order])
-            cached = (key, boxes, (boxes[:, 0].min(axis=0).tolist(), boxes[:, 1].max(axis=0).tolist()))
-            self._boxes[arm] = cached
-        return cached
-
-    def _near_link_pairs(self, within: float, handing: Collection[str]):
-        """(arm, arm, link, link) of two different arms whose bounding boxes come within
-        ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
-        cached = [self._arm_boxes(a) for a in self.arms]
-        w2 = within * within
-        for x, (_, boxes_a, (lo_a, hi_a)) in enumerate(cached):
-            for y in range(x + 1, len(cached)):
-                _, boxes_b, (lo_b, hi_b) = cached[y]
-                # the arms' union boxes first, in plain Python (a handful of floats: numpy's
-                # per-call cost would dominate), then link by link for arms that close
-                if sum(max(lo_b[k] - hi_a[k], lo_a[k] - hi_b[k], 0.0) ** 2 for k in range(3)) > w2:
-                    continue
-                gaps = np.maximum(np.maximum(boxes_b[None, :, 0] - boxes_a[:, None, 1],
-                                             boxes_a[:, None, 0] - boxes_b[None, :, 1]), 0.0)
-                near = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
-                a, b = self.arms[x], self.arms[y]
-                A, B = self._arm[a], self._arm[b]
-                hands = a in handing and b in handing
-                for i, j in zip(*np.nonzero(near)):
-                    li, lj = A.link_order[i], B.link_order[j]
-                    if not (hands and li in A.hand_links and lj in B.hand_links):
-                        yield A, B, li, lj
-
-    def _arm_distances(self, within: float, handing: Collection[str]):
-        """(distance m, arm, link, arm, link) of every pair of two different arms' links that
-        Bullet finds within ``within`` m, the hands of two arms both in ``handing`` left out."""
-        for A, B, li, lj in self._near_link_pairs(within, handing):
-            for c in pybullet.getClosestPoints(A.body, B.body, within, linkIndexA=li, linkIndexB=lj,
-                                               physicsClientId=self._cid):
-                yield float(c[8]), A, li, B, lj
-
-    def closest_between_arms(self, within: float, handing: Collection[str] = ()) -> tuple[float, str, str] | None:
-        """In the current state, the least distance (m) between links of two different arms,
-        with the two links' names; None when no two arms come within ``within`` m.  When two
-        arms are both in ``handing`` (both hold the object: a handoff), their hand links are not
-        counted against each other: they hold it together."""
-        found = min(self._arm_distances(within, handing), key=lambda f: f[0], default=None)
-        if found is None:
-            return None
-        d, A, li, B, lj = found
-        return d, self._name(A.body, li), self._name(B.body, lj)
-
-    def arms_apart(self, margin: float, handing: Collection[str] = ()) -> bool:
-        """No two arms closer than ``margin`` m (less CONTACT_TOLERANCE) in the current state,
-        the hands of two arms both in ``handing`` excepted (``collision.arm_clearance``)."""
-        return all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._arm_distances(margin, handing))
-
-    def _body_distances(self, arm: str, within: float):
-        """(distance m, link, part body, part link) of every pair of ``arm``'s links and the
-        robots' body parts (:meth:`_find_body_pairs`) that Bullet finds within ``within`` m."""
-        parts, part_boxes, checked, links, rows = self._body_pairs[arm]
-        if not parts:
-            return
-        a = self._arm[arm]
-        cached = self._boxes.get(arm)
-        if cached is not None and cached[0] == a.q.tobytes():  # state_valid: arms_apart measured them
-            boxes = cached[1][rows]
-        else:  # arm_valid (roadmaps, motions): only the links the bodies are checked against
-            boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
-        # one broadcast for every (part, link) box pair: a few numpy calls per check, not per part
-        gaps = np.maximum(np.maximum(part_boxes[:, None, 0] - boxes[None, :, 1],
-                                     boxes[None, :, 0] - part_boxes[:, None, 1]), 0.0)
-        near = checked & (np.einsum("plk,plk->pl", gaps, gaps) <= within * within)
-        for p, i in zip(*np.nonzero(near)):
-            (pbody, plink), link = parts[p], links[i]
-            for c in pybullet.getClosestPoints(a.body, pbody, within, linkIndexA=link, linkIndexB=plink,
-                                               physicsClientId=self._cid):
-                yield float(c[8]), link, pbody, plink
-
-    def _object_body_distances(self, within: float):
-        """(distance m, part body, part link) of every robot body part that Bullet finds
-        within ``within`` m of the object (where it was last set)."""
-        parts, part_boxes = self._body_parts
-        lo, hi = np.array(pybullet.getAABB(self._object, -1, physicsClientId=self._cid))
-        gaps = np.maximum(np.maximum(part_boxes[:, 0] - hi, lo - part_boxes[:, 1]), 0.0)
-        for p in np.nonzero(np.einsum("pk,pk->p", gaps, gaps) <= within * within)[0]:
-            pbody, plink = parts[p]
-            for c in pybullet.getClosestPoints(self._object, pbody, within, linkIndexB=plink,
-                                               physicsClientId=self._cid):
-                yield float(c[8]), pbody, plink
-
-    def _clear_of_bodies(self, arm: str) -> bool:
-        """``arm`` at least ``collision.arm_clearance`` from the robots' bodies, remembered
-        until it moves (state_valid asks for every arm, most of which stand still)."""
-        key = self._arm[arm].q.tobytes()
-        cached = self._body_clear.get(arm)
-        if cached is None or cached[0] != key:
-            margin = self.arm_clearance
-            cached = (key, all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._body_distances(arm, margin)))
-            self._body_clear[arm] = cached
-        return cached[1]
-
-    def closest_to_bodies(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
-        """In the current state, the least distance (m) between an arm link and a robot's
-        body (torso, pedestal, head, the links of an arm the cell does not use), with the two
-        names; None when nothing comes within ``within`` m.  Pairs the robot's SRDF never
-        checks (a shoulder mounted inside the torso) do not count.  ``carried``: the object
-        (where it was last set) counts too, as ``object``."""
-        found = [(d, self._name(self._arm[arm].body, link), self._name(pbody, plink)) for arm in self.arms
-                 for d, link, pbody, plink in self._body_distances(arm, within)]
-        if carried and self._object_pose is not None:
-            found += [(d, "object", self._name(pbody, plink)) for d, pbody, plink in self._object_body_distances(within)]
-        return min(found, key=lambda f: f[0], default=None)
-
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""
         out = []
@@ -1065,4 +817,4 @@ def van_der_corput_order(n: int) -> list[int]:
     return order
 
 
-__all__ = ["ARM_JOINTS", "GRASP_OFFSET_Z", "Workcell", "WorkcellError", "find_share_dir"]
+__all__ = ["ARM_JOINTS", "CONTACT_TOLERANCE", "GRASP_OFFSET_Z", "Workcell", "WorkcellError"]

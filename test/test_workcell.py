@@ -10,8 +10,8 @@ import pytest
 
 from gmam_planner.cell import load_cell
 from gmam_planner.geometry import Pose, matrix_to_quat
-from gmam_planner.workcell import (ARM_JOINTS, BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, Workcell,
-                                   _srdf_disabled_pairs)
+from gmam_planner.baxter_model import BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, srdf_disabled_pairs
+from gmam_planner.workcell import ARM_JOINTS, Workcell
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 OBJ_HALF_H = 0.07
@@ -413,7 +413,7 @@ def test_merged_model_agrees_with_unmerged_urdf(shelves):
         info = [pybullet.getJointInfo(r, j, physicsClientId=pb) for j in range(pybullet.getNumJoints(r, physicsClientId=pb))]
         link = {i[12].decode(): i[0] for i in info}
         link["base"] = -1
-        for pair in _srdf_disabled_pairs(share / BAXTER_SRDF):
+        for pair in srdf_disabled_pairs(share / BAXTER_SRDF):
             a, b = tuple(pair)
             if a in link and b in link:
                 pybullet.setCollisionFilterPair(r, r, link[a], link[b], 0, physicsClientId=pb)

@@ -28,9 +28,10 @@ from gmam_msgs_py.plan_conv import fill_response, raw_pose_from_msg, statistics_
 
 from ..automaton import build_automaton
 from ..bag import write_new_plan_bag
+from ..baxter_model import BAXTER_URDF, find_share_dir
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
-from ..workcell import BAXTER_URDF, Workcell, find_share_dir
+from ..workcell import Workcell
 from .common import LATCHED, PLAN_SERVICE, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
