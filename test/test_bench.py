@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from gmam_planner import bench
+from gmam_planner import bench, bench_report
 from gmam_planner.bench import BenchConfig, run_bench, summarize
 from gmam_planner.cli import main as gmam_main
 
@@ -209,14 +209,14 @@ def test_check_resolution_reaches_the_check_and_the_summary(small, monkeypatch):
     finally:
         bench._WORKER.clear()
     assert row["success"] and seen == [0.004] and isinstance(row["check_problems"], list)
-    md = bench.summary_markdown({**doc, "meta": {**doc["meta"], "check_resolution": 0.004}})
+    md = bench_report.summary_markdown({**doc, "meta": {**doc["meta"], "check_resolution": 0.004}})
     assert "| Solved plans failing `gmam check` (0.004 rad) |" in md
     assert doc["meta"]["check_resolution"] == 0.01  # the default, the planner's own samples
     assert "collision.clearance" not in md
-    padded = bench.summary_markdown({**doc, "meta": {**doc["meta"], "clearance": 0.01}})
+    padded = bench_report.summary_markdown({**doc, "meta": {**doc["meta"], "clearance": 0.01}})
     assert "keep 10 mm from every obstacle box (`collision.clearance`" in padded
     assert "collision.arm_clearance" not in padded
-    apart = bench.summary_markdown({**doc, "meta": {**doc["meta"], "arm_clearance": 0.01}})
+    apart = bench_report.summary_markdown({**doc, "meta": {**doc["meta"], "arm_clearance": 0.01}})
     assert "The arms keep 10 mm from each other" in apart and "and from the robots' bodies" in apart
     assert "collision.clearance" not in apart
 
@@ -380,7 +380,7 @@ def test_summary_service_overhead():
 
 
 def test_success_curve():
-    ts, frac = bench.success_curve(HAND, "gmam", 60.0, points=61)
+    ts, frac = bench_report.success_curve(HAND, "gmam", 60.0, points=61)
     assert ts[0] == 0 and ts[-1] == 60.0
     assert frac[0] == 0 and frac[1] == pytest.approx(1 / 5) and frac[2] == pytest.approx(2 / 5)
     assert frac[-1] == pytest.approx(3 / 5)
@@ -396,11 +396,11 @@ def test_online_random_mmp_faces_the_papers_random_mmp_in_a_run_without_random_m
             "via_service": False, "command": "gmam bench", "params_sha256": "x", "cell_digest": "y",
             "versions": {"python": "3"}, "machine": {"cpu_model": "cpu", "cores": 2, "platform": "linux"},
             "wall_time": 1.0, "started": "now"}
-    md = bench.summary_markdown({"meta": meta, "rows": rows, "summary": summarize(rows, methods)})
+    md = bench_report.summary_markdown({"meta": meta, "rows": rows, "summary": summarize(rows, methods)})
     assert "| Random-MMP, transitions sampled online (ours) | Random-MMP (paper, Table) |" in md
     assert "| Search Time(s) | 3.00s | 321.45s | 4.50s | 379.44s |" in md
     both = {**meta, "methods": ["gmam", "random_mmp", "random_mmp_online"]}
-    md = bench.summary_markdown({"meta": both, "rows": HAND + rows[1::2],
+    md = bench_report.summary_markdown({"meta": both, "rows": HAND + rows[1::2],
                                  "summary": summarize(HAND + rows[1::2], both["methods"])})
     assert md.count("Random-MMP (paper, Table)") == 1
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from gmam_planner.bench import METHOD_LABELS, summarize
+from gmam_planner.bench import summarize
+from gmam_planner.bench_report import METHOD_LABELS
 from gmam_planner.path_profile import mean_stages, profile_markdown, ratio_parts, stage_profile
 
 
