@@ -55,3 +55,12 @@
       timeout: 60.0
       goal_tolerance: 0.05
       bag_dir: ~/.local/share/gmam_planner/bags
+      # For real arms (README, "Before a plan goes to real arms"): uncomment, with the
+      # figures of your grippers and controllers in place of these examples.
+      # check_resolution: 0.002
+      # gripper_time: 0.5
+      # max_acceleration: 1.5
+      # velocity_scaling: 0.5
+    # collision:
+    #   clearance: 0.01
+    #   arm_clearance: 0.01

@@ -86,6 +86,24 @@ def test_shipped_cells(name, n, stable, handoffs):
         assert cell.sig_s == () and s["edges"]["move"] == 0
 
 
+@pytest.mark.parametrize("name", ["shelves", "table"])
+def test_the_shipped_cells_real_arm_settings_load_when_uncommented(tmp_path, name):
+    """Each shipped cell carries the README's real-arm settings as comments; uncommented, they are
+    parameters the cell reads, with the values shown, and the rest of the cell is unchanged."""
+    import re
+    text = (CONFIG / f"{name}.yaml").read_text()
+    keys = "check_resolution|gripper_time|max_acceleration|velocity_scaling|collision|clearance|arm_clearance"
+    uncommented = re.sub(rf"^(\s*)# (\s*(?:{keys}):.*)$", r"\1\2", text, flags=re.M)
+    assert uncommented.count("\n") == text.count("\n") and len(uncommented) == len(text) - 2 * 7
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(uncommented)
+    cell, shipped = load_cell(path, require_geometry=True), load_cell(CONFIG / f"{name}.yaml", require_geometry=True)
+    assert (cell.clearance, cell.arm_clearance) == (0.01, 0.01) and (shipped.clearance, shipped.arm_clearance) == (0, 0)
+    p = cell.planner
+    assert (p.check_resolution, p.gripper_time, p.velocity_scaling, p.max_acceleration) == (0.002, 0.5, 0.5, (1.5,) * 7)
+    assert (cell.arms, cell.obstacles, cell.obj) == (shipped.arms, shipped.obstacles, shipped.obj)
+
+
 def _shelves_with(tmp_path, **planner):
     import yaml
     doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
