@@ -4,9 +4,11 @@ to the robots' bodies, and the ``collision.arm_clearance`` tests built on them.
 :class:`DistanceQueries` is a part of :class:`gmam_planner.workcell.Workcell` (its base class),
 kept apart because the contact check (``state_valid``) needs none of it unless a margin is set:
 it reads the workcell's tables (``_arm``, ``_owner``, the body-part table it builds with
-:meth:`DistanceQueries._find_body_pairs`) and Bullet's closest-point queries, and keeps two
-caches per arm configuration (``_boxes``, ``_body_clear``), since most arms stand still from one
-check to the next.
+:meth:`DistanceQueries._find_body_pairs`) and Bullet's closest-point queries, and keeps the
+arms' link boxes per arm configuration (``_boxes``), since most arms stand still from one check
+to the next.  With a margin, the robots' body parts also get grown copies
+(:meth:`DistanceQueries._make_grown_parts`) that the contact pass itself meets: an arm or a
+carried object is measured against a body part only when it touches the part's copy.
 """
 from __future__ import annotations
 
@@ -23,6 +25,10 @@ CONTACT_TOLERANCE = 1e-4  # penetration depth below which a contact is ignored (
 # a carried object's contact with a shadow whose normal points up this much (within 25 degrees
 # of vertical) is with the top face it is above: no clearance there, it is picked or placed
 SUPPORT_NORMAL_Z = 0.9
+# collision.arm_clearance: the robots' body parts have invisible copies grown by the margin and
+# this much more, which the contact pass meets first; only a pair that touches a grown copy is
+# measured exactly (the slack keeps Bullet's rounding from deciding a pair at the margin)
+GROWN_SLACK = 0.002  # m
 
 
 class DistanceQueries:
@@ -184,16 +190,63 @@ class DistanceQueries:
                                                physicsClientId=self._cid):
                 yield float(c[8]), pbody, plink
 
-    def _clear_of_bodies(self, arm: str) -> bool:
-        """``arm`` at least ``collision.arm_clearance`` from the robots' bodies, remembered
-        until it moves (state_valid asks for every arm, most of which stand still)."""
-        key = self._arm[arm].q.tobytes()
-        cached = self._body_clear.get(arm)
-        if cached is None or cached[0] != key:
-            margin = self.arm_clearance
-            cached = (key, all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._body_distances(arm, margin)))
-            self._body_clear[arm] = cached
-        return cached[1]
+    def _make_grown_parts(self, grow: float) -> dict[int, tuple[int, int]]:
+        """Invisible static copies of the robots' body parts, each shape grown by ``grow`` (a
+        convex hull by Bullet's collision margin, which rounds it exactly; a sphere, box or
+        cylinder by its dimensions, which covers the rounded shape), and the part each stands
+        for: {copy body: (part body, part link)}.  A copy pairs only with the arm links the SRDF
+        checks against its part (and with the object), so a contact with it in the contact
+        pass means "maybe within the margin" (:meth:`_within_margin_of_bodies` decides)."""
+        from .workcell import WorkcellError
+        pb = self._pb
+        grown: dict[int, tuple[int, int]] = {}
+        for pbody, plink in self._body_parts[0]:
+            if plink == -1:
+                frame = pb.getBasePositionAndOrientation(pbody)
+            else:
+                frame = pb.getLinkState(pbody, plink)[:2]  # the link's inertial frame, as the shapes'
+            for index, d in enumerate(pb.getCollisionShapeData(pbody, plink)):
+                kind, dims, local = d[2], d[3], (d[5], d[6])
+                margin = None
+                if kind == pybullet.GEOM_SPHERE:
+                    shape = pb.createCollisionShape(kind, radius=dims[0] + grow)
+                elif kind == pybullet.GEOM_BOX:
+                    shape = pb.createCollisionShape(kind, halfExtents=[x / 2 + grow for x in dims])
+                elif kind in (pybullet.GEOM_CYLINDER, pybullet.GEOM_CAPSULE):
+                    shape = pb.createCollisionShape(kind, radius=dims[1] + grow, height=dims[0] + 2 * grow)
+                elif kind == pybullet.GEOM_MESH:
+                    verts = pb.getMeshData(pbody, plink, collisionShapeIndex=index)[1]
+                    shape = pb.createCollisionShape(kind, vertices=[list(v) for v in verts])
+                    margin = pb.getDynamicsInfo(pbody, plink)[-1] + grow
+                else:
+                    raise WorkcellError(f"collision.arm_clearance: cannot grow shape type {kind} of "
+                                        f"{self._name(pbody, plink)}")
+                pos, orn = pb.multiplyTransforms(frame[0], frame[1], *local)
+                copy = pb.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=-1,
+                                          basePosition=pos, baseOrientation=orn)
+                if margin is not None:
+                    pb.changeDynamics(copy, -1, collisionMargin=margin)
+                grown[copy] = (pbody, plink)
+        # the pairs the margin does not hold for (the SRDF's, and links no part is checked against)
+        for arm, a in self._arm.items():
+            parts, _, checked, links, _ = self._body_pairs[arm]
+            measured = {(part, link) for p, part in enumerate(parts) for i, link in enumerate(links) if checked[p, i]}
+            for copy, part in grown.items():
+                for link in a.link_order:
+                    if (part, link) not in measured:
+                        pb.setCollisionFilterPair(copy, a.body, -1, link, 0)
+        return grown
+
+    def _within_margin_of_bodies(self, touched: set, margin: float) -> bool:
+        """Whether any (body, link, part body, part link) of ``touched`` (an arm link or the
+        object that touched a grown copy of a body part) is closer than ``margin`` to the part
+        itself, measured by Bullet's closest points."""
+        for body, link, pbody, plink in touched:
+            for c in pybullet.getClosestPoints(body, pbody, margin, linkIndexA=link, linkIndexB=plink,
+                                               physicsClientId=self._cid):
+                if c[8] < margin - CONTACT_TOLERANCE:
+                    return True
+        return False
 
     def closest_to_bodies(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
         """In the current state, the least distance (m) between an arm link and a robot's
@@ -208,4 +261,4 @@ class DistanceQueries:
         return min(found, key=lambda f: f[0], default=None)
 
 
-__all__ = ["CONTACT_TOLERANCE", "SUPPORT_NORMAL_Z", "DistanceQueries"]
+__all__ = ["CONTACT_TOLERANCE", "GROWN_SLACK", "SUPPORT_NORMAL_Z", "DistanceQueries"]

@@ -67,7 +67,7 @@ with quiet_stdout((1, 2)):  # the module prints its build time on import
 
 from .baxter_model import BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, find_share_dir, merged_links, srdf_disabled_pairs
 from .cell import ARM_JOINTS, Box, Cell
-from .distances import CONTACT_TOLERANCE, SUPPORT_NORMAL_Z, DistanceQueries
+from .distances import CONTACT_TOLERANCE, GROWN_SLACK, SUPPORT_NORMAL_Z, DistanceQueries
 from .geometry import Pose, yaw_quat
 
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
@@ -75,6 +75,7 @@ CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-conta
 # collider classes of the filter modes besides the owners (-1 static, i arm, -2 object): with
 # collision.clearance, the obstacle boxes (object only) and their grown shadows (arms only)
 SHADOWED, SHADOWS = -4, -5
+GROWN = -6  # collision.arm_clearance: the grown copies of the robots' body parts (distances.py)
 HIDDEN_POSITION = (0.0, 0.0, -50.0)  # where the object goes when it is absent
 MODE_SWITCH_STREAK = 16  # consecutive arm_valid calls for one arm before its filter mode is used
 # Joint damping for IK along short Cartesian lines (each solve seeded by the previous point).
@@ -149,6 +150,7 @@ class Workcell(DistanceQueries):
         # pybullet's default filter pairs two bodies when EITHER one's group meets the other's mask
         self._obstacle_bit = 1 << (2 + n)
         self._shadow_bit = 1 << (3 + n)
+        self._grown_bit = 1 << (4 + n)  # collision.arm_clearance's grown body parts
         all_arms = sum(1 << (1 + i) for i in range(n))
         self._all_arms_bits = all_arms
         # (body, link) -> owner: -1 static, i arm index, -2 object
@@ -230,7 +232,6 @@ class Workcell(DistanceQueries):
                 self._owner[(body, link)] = i
         self._body_parts, self._body_pairs = self._find_body_pairs(proxy_off, {frozenset(p) for p in merged_disabled})
         self._boxes: dict[str, tuple] = {}  # arm -> (its q's bytes, link boxes, their union)
-        self._body_clear: dict[str, tuple[bytes, bool]] = {}  # arm -> (its q's bytes, _clear_of_bodies)
         # obstacles
         self._obstacle_bodies: dict[str, int] = {}
         for box in cell.obstacles:
@@ -243,6 +244,13 @@ class Workcell(DistanceQueries):
         if self.clearance > 0.0:
             for box in cell.obstacles:
                 self._shadow_bodies[self._static_box(box, grow=self.clearance, visible=False)] = box.name
+        # collision.arm_clearance: grown copies of the robots' body parts, which the contact pass
+        # meets first (an arm or carried object is measured only against a part whose copy it touches)
+        self._grown: dict[int, tuple[int, int]] = {}
+        if self.arm_clearance > 0.0:
+            self._grown = self._make_grown_parts(self.arm_clearance + GROWN_SLACK)
+            for copy in self._grown:
+                self._owner[(copy, -1)] = GROWN
         # object
         assert cell.obj is not None
         self._object = self._make_box(cell.obj.size, (0.95, 0.55, 0.1, 1.0), mass=0.0)
@@ -571,14 +579,19 @@ class Workcell(DistanceQueries):
                 group, mask = self._shadow_bit, all_arms | self._object_bit
             elif owner == SHADOWED:
                 group, mask = self._obstacle_bit, self._object_bit
+            elif owner == GROWN:  # the arms and the object in the full mode, else the mode's arm
+                group = self._grown_bit
+                mask = all_arms | self._object_bit if mode == -1 else 1 << (1 + mode)
             elif owner == -2:
                 group = self._object_bit
-                mask = self._static_bit | self._obstacle_bit | self._shadow_bit | all_arms if mode == -1 else 0
+                mask = self._static_bit | self._obstacle_bit | self._shadow_bit | self._grown_bit | all_arms \
+                    if mode == -1 else 0
             elif mode == -1:
                 group = 1 << (1 + owner)
-                mask = self._static_bit | self._shadow_bit | all_arms | self._object_bit
+                mask = self._static_bit | self._shadow_bit | self._grown_bit | all_arms | self._object_bit
             elif owner == mode:
-                group, mask = 1 << (1 + owner), self._static_bit | self._shadow_bit | (1 << (1 + owner))
+                group = 1 << (1 + owner)
+                mask = self._static_bit | self._shadow_bit | self._grown_bit | (1 << (1 + owner))
             else:
                 group, mask = 1 << (1 + owner), 0
             if current.get(owner) == (group, mask):
@@ -628,14 +641,19 @@ class Workcell(DistanceQueries):
             self._streak = self._streak + 1 if self._streak_arm == me else 1
             self._streak_arm = me
             self._set_mode(me if self._streak >= MODE_SWITCH_STREAK else -1)
-        owner = self._owner
+        owner, grown = self._owner, self._grown
+        touched = set()  # (link body, link, part body, part link) within a grown body part
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
                 continue
             oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
-            if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
+            if ob == GROWN and oa == me:
+                touched.add((c[1], c[3], *grown[c[2]]))
+            elif oa == GROWN and ob == me:
+                touched.add((c[2], c[4], *grown[c[1]]))
+            elif (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
                 return False
-        return self.arm_clearance <= 0.0 or self._clear_of_bodies(arm)
+        return not touched or not self._within_margin_of_bodies(touched, self.arm_clearance)
 
     def state_valid(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
                     holding: dict[str, Pose] | None = None) -> bool:
@@ -660,9 +678,17 @@ class Workcell(DistanceQueries):
         self._set_mode(-1)  # static-static pairs are never computed
         self._streak = 0
         obj = self._object
-        shadows = self._shadow_bodies
+        shadows, grown = self._shadow_bodies, self._grown
+        carried = bool(holding) and object_pose is not None
+        touched = set()  # (arm or object body, link, part body, part link) within a grown body part
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
+                continue
+            if grown and (c[1] in grown or c[2] in grown):
+                # the margin holds for the arms and a carried object, not for an object at rest
+                inner, part = ((c[2], c[4]), grown[c[1]]) if c[1] in grown else ((c[1], c[3]), grown[c[2]])
+                if inner[0] != obj or carried:
+                    touched.add((*inner, *part))
                 continue
             if c[1] == obj and (c[2], c[4]) in allowed:
                 continue
@@ -676,20 +702,17 @@ class Workcell(DistanceQueries):
                     continue
             return False
         if self.arm_clearance > 0.0:
-            carried = bool(holding) and object_pose is not None
-            if carried and any(d < self.arm_clearance - CONTACT_TOLERANCE
-                               for d, *_ in self._object_body_distances(self.arm_clearance)):
+            if touched and self._within_margin_of_bodies(touched, self.arm_clearance):
                 return False
             # two arms both holding the object hand it over: their hands may come closer
-            return self.arms_apart(self.arm_clearance, holding if carried else ()) and \
-                all(self._clear_of_bodies(arm) for arm in self.arms)
+            return self.arms_apart(self.arm_clearance, holding if carried else ())
         return True
 
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""
         out = []
         for c in self._contacts():
-            if c[8] < -CONTACT_TOLERANCE:
+            if c[8] < -CONTACT_TOLERANCE and c[1] not in self._grown and c[2] not in self._grown:
                 out.append((self._name(c[1], c[3]), self._name(c[2], c[4]), float(c[8])))
         return out
 
@@ -703,6 +726,8 @@ class Workcell(DistanceQueries):
             return f"obstacle/{self._shadow_bodies[body]}+clearance"
         if body in self._proxy_names:
             return self._proxy_names[body]
+        if body in self._grown:
+            return f"{self._name(*self._grown[body])}+arm_clearance"
         for n, b in self._robot_bodies.items():
             if b == body:
                 nm = self._pb.getBodyInfo(b)[0].decode() if link == -1 else \

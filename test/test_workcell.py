@@ -9,8 +9,8 @@ import pybullet
 import pytest
 
 from gmam_planner.cell import load_cell
-from gmam_planner.geometry import Pose, matrix_to_quat
 from gmam_planner.baxter_model import BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, srdf_disabled_pairs
+from gmam_planner.geometry import Pose, matrix_to_quat
 from gmam_planner.workcell import ARM_JOINTS, Workcell
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
@@ -374,6 +374,44 @@ def test_arm_clearance_keeps_arms_and_a_carried_object_off_the_robots_bodies_but
         assert not padded.state_valid(home, before_torso, held)
         shelves.set_object_pose(None)
     finally:
+        padded.close()
+
+
+@pytest.mark.parametrize("cell_name", ["shelves", "table"])
+def test_the_grown_body_parts_decide_as_the_exact_distances_do(request, cell_name):
+    """With collision.arm_clearance the contact pass meets grown copies of the robots' body parts
+    and only the pairs touching one are measured: on random states, arm_valid and state_valid
+    (an arm alone, and holding the object at its hand) say what Bullet's closest points to the
+    parts themselves say."""
+    plain: Workcell = request.getfixturevalue(cell_name)
+    margin = 0.01
+    padded = Workcell(dataclasses.replace(plain.cell, arm_clearance=margin))
+    try:
+        home = {a: plain.home(a) for a in plain.arms}
+        rng = np.random.default_rng(3)
+        near = checked = 0
+        for i in range(1200):
+            arm = plain.arms[i % len(plain.arms)]
+            configs = {**home, arm: rng.uniform(plain._arm[arm].lo, plain._arm[arm].hi)}
+            if not plain.state_valid(configs):
+                continue
+            body = any(d < margin - 1e-4 for d, *_ in plain._body_distances(arm, margin))
+            near += body
+            assert padded.arm_valid(arm, configs[arm]) == (not body)
+            padded.set_configs(configs)
+            if padded.arms_apart(margin):
+                assert padded.state_valid(configs) == (not body)
+            held, at_hand = {arm: Pose.identity()}, plain.fk(arm, configs[arm])
+            if plain.state_valid(configs, at_hand, held):
+                obj = any(d < margin - 1e-4 for d, *_ in plain._object_body_distances(margin))
+                padded.set_configs(configs)
+                if padded.arms_apart(margin, held):
+                    checked += 1
+                    assert padded.state_valid(configs, at_hand, held) == (not (body or obj))
+            plain.set_object_pose(None)
+        assert near >= 5 and checked >= 100
+    finally:
+        plain.set_configs({a: plain.home(a) for a in plain.arms})
         padded.close()
 
 
