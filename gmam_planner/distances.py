@@ -96,31 +96,41 @@ class DistanceQueries:
                         best = (float(c[8]), "object", f"obstacle/{name}")
         return best
 
-    def _arm_boxes(self, arm: str) -> tuple[bytes, np.ndarray, tuple]:
-        """(the arm's q as bytes, its link bounding boxes (links, 2, 3) in its link_order, their
-        union as (lo, hi) lists) at its current configuration, kept until the arm moves (the
-        other arms stand still in most checks)."""
+    def _arm_boxes(self, arm: str) -> list:
+        """[the arm's q as bytes, its link bounding boxes as Bullet gives them (in its
+        link_order), their union as (lo, hi) lists, the boxes as an array (links, 2, 3) once
+        :meth:`_box_array` asked for it] at its current configuration, kept until the arm moves
+        (the other arms stand still in most checks).  The union is taken in plain Python: most
+        checks stop at it, and numpy's per-call cost would be most of theirs."""
         a = self._arm[arm]
         key = a.q.tobytes()
         cached = self._boxes.get(arm)
         if cached is None or cached[0] != key:
-            boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in a.link_order])
-            cached = (key, boxes, (boxes[:, 0].min(axis=0).tolist(), boxes[:, 1].max(axis=0).tolist()))
+            boxes = [pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in a.link_order]
+            los, his = zip(*boxes)
+            cached = [key, boxes, (list(map(min, zip(*los))), list(map(max, zip(*his)))), None]
             self._boxes[arm] = cached
         return cached
+
+    @staticmethod
+    def _box_array(cached: list) -> np.ndarray:
+        if cached[3] is None:
+            cached[3] = np.array(cached[1])
+        return cached[3]
 
     def _near_link_pairs(self, within: float, handing: Collection[str]):
         """(arm, arm, link, link) of two different arms whose bounding boxes come within
         ``within`` m of each other, the hands of two arms both in ``handing`` left out."""
         cached = [self._arm_boxes(a) for a in self.arms]
         w2 = within * within
-        for x, (_, boxes_a, (lo_a, hi_a)) in enumerate(cached):
+        for x, (_, _, (lo_a, hi_a), _) in enumerate(cached):
             for y in range(x + 1, len(cached)):
-                _, boxes_b, (lo_b, hi_b) = cached[y]
+                lo_b, hi_b = cached[y][2]
                 # the arms' union boxes first, in plain Python (a handful of floats: numpy's
                 # per-call cost would dominate), then link by link for arms that close
                 if sum(max(lo_b[k] - hi_a[k], lo_a[k] - hi_b[k], 0.0) ** 2 for k in range(3)) > w2:
                     continue
+                boxes_a, boxes_b = self._box_array(cached[x]), self._box_array(cached[y])
                 gaps = np.maximum(np.maximum(boxes_b[None, :, 0] - boxes_a[:, None, 1],
                                              boxes_a[:, None, 0] - boxes_b[None, :, 1]), 0.0)
                 near = np.einsum("ijk,ijk->ij", gaps, gaps) <= w2
@@ -159,15 +169,11 @@ class DistanceQueries:
     def _body_distances(self, arm: str, within: float):
         """(distance m, link, part body, part link) of every pair of ``arm``'s links and the
         robots' body parts (:meth:`_find_body_pairs`) that Bullet finds within ``within`` m."""
-        parts, part_boxes, checked, links, rows = self._body_pairs[arm]
+        parts, part_boxes, checked, links, _ = self._body_pairs[arm]
         if not parts:
             return
         a = self._arm[arm]
-        cached = self._boxes.get(arm)
-        if cached is not None and cached[0] == a.q.tobytes():  # state_valid: arms_apart measured them
-            boxes = cached[1][rows]
-        else:  # arm_valid (roadmaps, motions): only the links the bodies are checked against
-            boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
+        boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
         # one broadcast for every (part, link) box pair: a few numpy calls per check, not per part
         gaps = np.maximum(np.maximum(part_boxes[:, None, 0] - boxes[None, :, 1],
                                      boxes[None, :, 0] - part_boxes[:, None, 1]), 0.0)
