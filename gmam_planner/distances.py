@@ -39,8 +39,7 @@ class DistanceQueries:
         """The robots' body parts that ``collision.arm_clearance`` keeps the arms and a carried
         object from, ([(part body, part link)], their bounding boxes (parts, 2, 3)); and per arm
         the parts it is kept from: (those parts, their boxes, which of the arm's links the SRDF
-        checks against each (parts, links), the arm's links checked against any part, their rows
-        in its link_order).  Parts: the root's proxies (torso, pedestal, ...) and the
+        checks against each (parts, links), the arm's links checked against any part).  Parts: the root's proxies (torso, pedestal, ...) and the
         links with collision geometry that no arm of the cell moves (the head, an arm the cell
         does not use); pairs the SRDF never checks (a shoulder inside the torso) are left out."""
         pb = self._pb
@@ -73,7 +72,7 @@ class DistanceQueries:
             mask = np.array(masks, dtype=bool).reshape(len(keep), len(a.link_order))
             rows = np.nonzero(mask.any(axis=0))[0]
             out[arm] = ([parts[p] for p in keep], part_boxes[keep], mask[:, rows],
-                        tuple(a.link_order[i] for i in rows), rows)
+                        tuple(a.link_order[i] for i in rows))
         return (parts, part_boxes), out
 
     def closest_obstacle(self, within: float, carried: bool = False) -> tuple[float, str, str] | None:
@@ -169,12 +168,12 @@ class DistanceQueries:
     def _body_distances(self, arm: str, within: float):
         """(distance m, link, part body, part link) of every pair of ``arm``'s links and the
         robots' body parts (:meth:`_find_body_pairs`) that Bullet finds within ``within`` m."""
-        parts, part_boxes, checked, links, _ = self._body_pairs[arm]
+        parts, part_boxes, checked, links = self._body_pairs[arm]
         if not parts:
             return
         a = self._arm[arm]
         boxes = np.array([pybullet.getAABB(a.body, link, physicsClientId=self._cid) for link in links])
-        # one broadcast for every (part, link) box pair: a few numpy calls per check, not per part
+        # one broadcast for every (part, link) box pair, then closest points for the near ones
         gaps = np.maximum(np.maximum(part_boxes[:, None, 0] - boxes[None, :, 1],
                                      boxes[None, :, 0] - part_boxes[:, None, 1]), 0.0)
         near = checked & (np.einsum("plk,plk->pl", gaps, gaps) <= within * within)
@@ -235,7 +234,7 @@ class DistanceQueries:
                 grown[copy] = (pbody, plink)
         # the pairs the margin does not hold for (the SRDF's, and links no part is checked against)
         for arm, a in self._arm.items():
-            parts, _, checked, links, _ = self._body_pairs[arm]
+            parts, _, checked, links = self._body_pairs[arm]
             measured = {(part, link) for p, part in enumerate(parts) for i, link in enumerate(links) if checked[p, i]}
             for copy, part in grown.items():
                 for link in a.link_order:

@@ -315,7 +315,7 @@ def _body_distance_brute(wc, within):
     checks measured (no bounding-box cull)."""
     best = None
     for arm in wc.arms:
-        parts, _, checked, links, _ = wc._body_pairs[arm]
+        parts, _, checked, links = wc._body_pairs[arm]
         for p, (pbody, plink) in enumerate(parts):
             for i, link in enumerate(links):
                 if checked[p, i]:
@@ -331,7 +331,7 @@ def test_arm_clearance_keeps_arms_and_a_carried_object_off_the_robots_bodies_but
     try:
         # the parts: the torso, pedestal and head of the robot; a shoulder mounted inside the
         # torso is never measured against it, a wrist or a finger is
-        parts, _, checked, links, _ = shelves._body_pairs["left"]
+        parts, _, checked, links = shelves._body_pairs["left"]
         names = [shelves._name(*part) for part in parts]
         assert {"baxter/torso", "baxter/pedestal", "baxter/head"} <= set(names)
         torso = checked[names.index("baxter/torso")]
