@@ -69,8 +69,8 @@ def _clearance_note(meta: dict) -> str:
                  "those of that cell.")
     if meta.get("arm_clearance"):
         note += (f" The arms keep {meta['arm_clearance'] * 1000:g} mm from each other, but the hands of two arms "
-                 "holding the object together, and from the robots' bodies (`collision.arm_clearance`; not in "
-                 "the paper).")
+                 "holding the object together, and from the robots' bodies, and the carried object keeps it from "
+                 "the robots' bodies and the arms that do not hold it (`collision.arm_clearance`; not in the paper).")
     return note
 
 

@@ -1,5 +1,6 @@
 """Distance queries of the workcell: how near the arms come to the obstacles, to each other and
-to the robots' bodies, and the ``collision.arm_clearance`` tests built on them.
+to the robots' bodies, how near a carried object comes to the arms that do not hold it, and the
+``collision.arm_clearance`` tests built on them.
 
 :class:`DistanceQueries` is a part of :class:`gmam_planner.workcell.Workcell` (its base class),
 kept apart because the contact check (``state_valid``) needs none of it unless a margin is set:
@@ -164,6 +165,46 @@ class DistanceQueries:
         """No two arms closer than ``margin`` m (less CONTACT_TOLERANCE) in the current state,
         the hands of two arms both in ``handing`` excepted (``collision.arm_clearance``)."""
         return all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._arm_distances(margin, handing))
+
+    def _object_arm_distances(self, within: float, holders: Collection[str]):
+        """(distance m, arm, link) of every link of an arm not in ``holders`` that Bullet finds
+        within ``within`` m of the object (where it was last set).  The arms' union boxes
+        first (kept per configuration, :meth:`_arm_boxes`), then link by link."""
+        lo, hi = pybullet.getAABB(self._object, -1, physicsClientId=self._cid)
+        w2 = within * within
+
+        def apart(lo_b, hi_b) -> bool:
+            return sum(max(lo_b[k] - hi[k], lo[k] - hi_b[k], 0.0) ** 2 for k in range(3)) > w2
+
+        for arm in self.arms:
+            if arm in holders:
+                continue
+            cached = self._arm_boxes(arm)
+            if apart(*cached[2]):
+                continue
+            a = self._arm[arm]
+            for link, box in zip(a.link_order, cached[1]):
+                if apart(*box):
+                    continue
+                for c in pybullet.getClosestPoints(self._object, a.body, within, linkIndexB=link,
+                                                   physicsClientId=self._cid):
+                    yield float(c[8]), arm, link
+
+    def object_apart(self, margin: float, holders: Collection[str]) -> bool:
+        """The object (where it was last set) no closer than ``margin`` m (less
+        CONTACT_TOLERANCE) to any arm not in ``holders`` (``collision.arm_clearance`` for an
+        object being carried past the arms that stand)."""
+        return all(d >= margin - CONTACT_TOLERANCE for d, *_ in self._object_arm_distances(margin, holders))
+
+    def closest_object_to_arms(self, within: float, holders: Collection[str]) -> tuple[float, str, str] | None:
+        """In the current state, the least distance (m) between the object (where it was last
+        set) and a link of an arm not in ``holders``, as (distance, ``object``, link name); None
+        when no such link comes within ``within`` m."""
+        found = min(self._object_arm_distances(within, holders), key=lambda f: f[0], default=None)
+        if found is None:
+            return None
+        d, arm, link = found
+        return d, "object", self._name(self._arm[arm].body, link)
 
     def _body_distances(self, arm: str, within: float):
         """(distance m, link, part body, part link) of every pair of ``arm``'s links and the

@@ -82,7 +82,7 @@ class FindPath:
                     pose = wc.fk(arm, q) * carry_inv  # = object_pose_from_grasp(arm, q, carry)
                     holding[arm] = carry
                     # fk left the arm at q: the check need not set it again
-                    if not wc.state_valid(None, pose, holding):
+                    if not wc.state_valid(None, pose, holding, object_moves=True):
                         return False
                     continue
                 else:

@@ -166,22 +166,39 @@ def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOL
 
 
 def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
-                         within: float = APPROACH_RANGE) -> tuple[float, str, str, float] | None:
-    """How close the arms come to each other (what ``collision.arm_clearance`` keeps): the
-    least exact distance between links of two different arms, as (distance m, link, link,
-    time s), at the samples :func:`closest_approach` looks at; None when no two arms come
-    within ``within`` m.  The hands of two arms that both hold the object at either end of an
-    interval (a handoff) are not counted against each other there: they hold it together."""
+                         within: float = APPROACH_RANGE, arms: bool = True, carried: bool = True
+                         ) -> tuple[float, str, str, float] | None:
+    """How close the arms come to each other and a carried object to the arms that do not
+    hold it (what ``collision.arm_clearance`` keeps): the least exact distance between links
+    of two different arms (``arms``), or between the object and such a link (``carried``), as
+    (distance m, link or ``object``, link, time s), at the samples :func:`closest_approach`
+    looks at (the object at the points of a carry, where it moves to or from); None when
+    nothing comes within ``within`` m.  The hands of two arms that both hold the object at
+    either end of an interval (a handoff) are not counted against each other there: they hold
+    it together.  An object standing still is not measured: an arm approaches it to grasp it."""
     wc, tr = workcell, trajectory
+    last = len(tr.times) - 1
+
+    def moves(i: int) -> bool:
+        a, b = tr.object_pose(i - 1), tr.object_pose(i)
+        return a.distance(b) > 1e-9 or a.angle(b) > 1e-9
 
     def measure(interval: int, point: int | None):
-        handing: set[str] = set()
-        if tr.holding:
-            ends = (interval,) if interval == 0 else (interval - 1, interval)
-            holders = [set(holder_arms(tr.holding[k])) for k in ends]
-            if any(len(h) > 1 for h in holders):
-                handing = set().union(*holders)
-        return wc.closest_between_arms(within, handing)
+        found = None
+        if arms:
+            handing: set[str] = set()
+            if tr.holding:
+                ends = (interval,) if interval == 0 else (interval - 1, interval)
+                holders = [set(holder_arms(tr.holding[k])) for k in ends]
+                if any(len(h) > 1 for h in holders):
+                    handing = set().union(*holders)
+            found = wc.closest_between_arms(within, handing)
+        if carried and point is not None and _place_carried(wc, tr, point) and \
+                ((point > 0 and moves(point)) or (point < last and moves(point + 1))):
+            near = wc.closest_object_to_arms(within, holder_arms(tr.holding[point]))
+            if near is not None and (found is None or near[0] < found[0]):
+                found = near
+        return found
 
     return _closest_over(wc, tr, resolution, measure)
 
@@ -259,11 +276,12 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
                 if carried:
                     wc.set_configs(configs)
                     pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
-                if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None):
+                if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None, object_moves=carried):
                     pairs = "; ".join(f"{p[0]} with {p[1]} ({-p[2] * 1000:.1f} mm deep)" for p in wc.colliding_pairs()[:3])
                     if not pairs and wc.arm_clearance:
                         near = (wc.closest_between_arms(wc.arm_clearance, holders)
-                                or wc.closest_to_bodies(wc.arm_clearance, carried=bool(holders)))
+                                or wc.closest_to_bodies(wc.arm_clearance, carried=bool(holders))
+                                or (wc.closest_object_to_arms(wc.arm_clearance, holders) if carried else None))
                         if near is not None:
                             pairs = (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
                                      f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")

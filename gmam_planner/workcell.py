@@ -656,7 +656,7 @@ class Workcell(DistanceQueries):
         return not touched or not self._within_margin_of_bodies(touched, self.arm_clearance)
 
     def state_valid(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
-                    holding: dict[str, Pose] | None = None) -> bool:
+                    holding: dict[str, Pose] | None = None, object_moves: bool = False) -> bool:
         """Every arm (those in ``configs`` set first, the others as last set) against the
         environment, each other and the object.
 
@@ -665,7 +665,10 @@ class Workcell(DistanceQueries):
         fingers) may touch the object.  Any other contact with the object, including the
         object against obstacles, is a collision.  With ``collision.arm_clearance``, two arms
         closer than it are too (:meth:`arms_apart`), but the hands of two arms in ``holding``,
-        and so are an arm or a held object that close to a robot's body.
+        and so are an arm or a held object that close to a robot's body; and, when
+        ``object_moves`` (the holding arms carry it: a sample of a carry), the object that
+        close to an arm not in ``holding`` (:meth:`object_apart`).  An object standing still
+        keeps no margin from the arms: they approach it to grasp it.
         """
         if configs:
             self.set_configs(configs)
@@ -703,6 +706,8 @@ class Workcell(DistanceQueries):
             return False
         if self.arm_clearance > 0.0:
             if touched and self._within_margin_of_bodies(touched, self.arm_clearance):
+                return False
+            if object_moves and carried and not self.object_apart(self.arm_clearance, holding):
                 return False
             # two arms both holding the object hand it over: their hands may come closer
             return self.arms_apart(self.arm_clearance, holding if carried else ())
@@ -771,7 +776,7 @@ class Workcell(DistanceQueries):
             pose = object_pose
             if carrier is not None:
                 pose = self.object_pose_from_grasp(carrier, self._arm[carrier].q, holding[carrier])
-            if not self.state_valid(None, pose, holding):
+            if not self.state_valid(None, pose, holding, object_moves=carrier is not None):
                 return False
         return True
 

@@ -415,6 +415,65 @@ def test_the_grown_body_parts_decide_as_the_exact_distances_do(request, cell_nam
         padded.close()
 
 
+def _object_arm_distance_brute(wc, holders, within):
+    """The least distance from the object to any link of an arm not in ``holders``, every link
+    measured (no bounding-box cull)."""
+    best = None
+    for arm in wc.arms:
+        if arm not in holders:
+            a = wc._arm[arm]
+            for link in a.link_order:
+                for c in wc._pb.getClosestPoints(wc._object, a.body, within, linkIndexB=link):
+                    best = c[8] if best is None else min(best, c[8])
+    return best
+
+
+def test_arm_clearance_keeps_a_carried_object_off_the_arms_that_stand_not_one_at_rest(shelves):
+    """A sample of a carry (``object_moves``) keeps the object the margin from every arm that
+    does not hold it; an object standing still (held for a handoff, or resting) does not, since
+    an arm approaches it to grasp it; the holders' own links are never measured against it."""
+    margin = 0.01
+    padded = Workcell(dataclasses.replace(shelves.cell, arm_clearance=margin))
+    try:
+        home = {a: shelves.home(a) for a in shelves.arms}
+        held = {"left": Pose.identity()}  # (the grasp is not checked, only who may touch the object)
+        shelves.set_configs(home)
+        hand = shelves.fk("right").position
+        right = shelves._arm["right"]
+        right_links = {shelves._name(right.body, link) for link in right.link_order}
+        rng = np.random.default_rng(2)
+        near = far = 0
+        for _ in range(4000):
+            if near >= 5 and far >= 5:
+                break
+            pose = Pose.of(hand + rng.uniform(-0.12, 0.12, 3))
+            if not shelves.state_valid(home, pose, held):
+                continue
+            found = shelves.closest_object_to_arms(0.1, held)
+            brute = _object_arm_distance_brute(shelves, held, 0.1)
+            assert (found is None) == (brute is None)
+            d = np.inf if found is None else found[0]
+            if found is not None:
+                assert d == pytest.approx(brute, abs=1e-9) and found[1] == "object" and found[2] in right_links
+            padded.set_configs(home)
+            padded.set_object_pose(pose)
+            if not (padded.arms_apart(margin, held) and padded.state_valid(home, pose, held)):
+                continue  # (within the margin of a robot's body: not what this test is about)
+            if d < margin - 0.001:
+                near += 1
+                assert not padded.state_valid(home, pose, held, object_moves=True)
+                assert not padded.object_apart(margin, held) and padded.object_apart(d - 0.001, held)
+                # the near arm holding it too (a handoff) is not measured against it
+                assert padded.object_apart(margin, {"left": held["left"], "right": held["left"]})
+            elif d > margin + 0.001:
+                far += 1
+                assert padded.state_valid(home, pose, held, object_moves=True)
+        assert near >= 5 and far >= 5
+    finally:
+        shelves.set_object_pose(None)
+        padded.close()
+
+
 def test_arm_clearance_spares_the_hands_of_a_handoff_not_an_arriving_hand():
     from conftest import shelves_planning
     cell, wc, artifacts, _ = shelves_planning()
