@@ -235,6 +235,49 @@ def test_closest_arm_approach_looks_between_the_points_and_excuses_only_a_handof
     assert out.startswith(f"FAILED: {bag}: 1 problem(s)") and "less than --min-arm-clearance" in out
 
 
+def test_closest_arm_approach_measures_a_carried_object_against_the_arms_not_holding_it(planned):
+    """The object counts at the points of a carry (where it moves to or from) against every
+    link of an arm that does not hold it there, every link measured; standing still (held for
+    the handoff, or resting) it does not count: a hand approaches it to grasp it."""
+    cell, wc, plan, _, _ = planned
+    tr = plan.trajectory
+    last = len(tr.times) - 1
+
+    def moves(i):
+        return tr.object_pose(i - 1).distance(tr.object_pose(i)) > 1e-9
+
+    def brute(i):
+        _at_point(wc, tr, i)
+        wc.set_object_pose(tr.object_pose(i))
+        holders = tr.holding[i].split("+")
+        best = None
+        for arm in wc.arms:
+            if arm not in holders:
+                a = wc._arm[arm]
+                for link in a.link_order:
+                    for c in wc._pb.getClosestPoints(wc._object, a.body, APPROACH_RANGE, linkIndexB=link):
+                        best = c[8] if best is None else min(best, c[8])
+        return best
+
+    held = [i for i in range(len(tr.times)) if tr.holding[i]]
+    carry = [i for i in held if (i > 0 and moves(i)) or (i < last and moves(i + 1))]
+    assert carry and len(carry) < len(held)  # the plan carries, and also holds the object still
+    found = [d for d in map(brute, carry) if d is not None]
+    got = closest_arm_approach(wc, tr, arms=False)
+    if found:
+        assert got is not None and got[0] == pytest.approx(min(found), abs=1e-9) and got[1] == "object"
+    else:
+        assert got is None
+    # the receiving hand at the handoff is right at the object it is about to hold: not counted
+    arriving = [i for i in held if i not in carry and "+" not in tr.holding[i] and (brute(i) or 1.0) < 0.005]
+    assert arriving and (got is None or got[0] > 0.005)
+    both = closest_arm_approach(wc, tr)
+    arms_only = closest_arm_approach(wc, tr, carried=False)
+    assert both[0] == min(arms_only[0], got[0] if got else np.inf)
+    wc.set_object_pose(None)
+    wc.set_configs({a: wc.home(a) for a in wc.arms})
+
+
 def _reaching_to_the_body(wc, plan, within=0.03):
     """The plan with one more motion at its end: the left arm (the object resting at the goal)
     to a free configuration within ``within`` m of the robot's body (sampled, seeded)."""
