@@ -39,3 +39,16 @@ def shelves_planning():
     cell = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
     artifacts, _ = preprocess(cell, progress=False)
     return cell, Workcell(cell), artifacts, build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h)
+
+
+def object_arm_distance_brute(wc, holders, within: float):
+    """The least distance from the object (where it was last set) to any link of an arm not in
+    ``holders``, every link measured (no bounding-box cull); None when none is within ``within``."""
+    best = None
+    for arm in wc.arms:
+        if arm not in holders:
+            a = wc._arm[arm]
+            for link in a.link_order:
+                for c in wc._pb.getClosestPoints(wc._object, a.body, within, linkIndexB=link):
+                    best = c[8] if best is None else min(best, c[8])
+    return best

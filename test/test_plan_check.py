@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import CONFIG
+from conftest import CONFIG, object_arm_distance_brute
 from gmam_planner.automaton import build_automaton
 from gmam_planner.bag import write_plan_bag
 from gmam_planner.cell import load_cell
@@ -249,15 +249,7 @@ def test_closest_arm_approach_measures_a_carried_object_against_the_arms_not_hol
     def brute(i):
         _at_point(wc, tr, i)
         wc.set_object_pose(tr.object_pose(i))
-        holders = tr.holding[i].split("+")
-        best = None
-        for arm in wc.arms:
-            if arm not in holders:
-                a = wc._arm[arm]
-                for link in a.link_order:
-                    for c in wc._pb.getClosestPoints(wc._object, a.body, APPROACH_RANGE, linkIndexB=link):
-                        best = c[8] if best is None else min(best, c[8])
-        return best
+        return object_arm_distance_brute(wc, tr.holding[i].split("+"), APPROACH_RANGE)
 
     held = [i for i in range(len(tr.times)) if tr.holding[i]]
     carry = [i for i in held if (i > 0 and moves(i)) or (i < last and moves(i + 1))]

@@ -8,6 +8,7 @@ import numpy as np
 import pybullet
 import pytest
 
+from conftest import object_arm_distance_brute
 from gmam_planner.cell import load_cell
 from gmam_planner.baxter_model import BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, srdf_disabled_pairs
 from gmam_planner.geometry import Pose, matrix_to_quat
@@ -415,19 +416,6 @@ def test_the_grown_body_parts_decide_as_the_exact_distances_do(request, cell_nam
         padded.close()
 
 
-def _object_arm_distance_brute(wc, holders, within):
-    """The least distance from the object to any link of an arm not in ``holders``, every link
-    measured (no bounding-box cull)."""
-    best = None
-    for arm in wc.arms:
-        if arm not in holders:
-            a = wc._arm[arm]
-            for link in a.link_order:
-                for c in wc._pb.getClosestPoints(wc._object, a.body, within, linkIndexB=link):
-                    best = c[8] if best is None else min(best, c[8])
-    return best
-
-
 def test_arm_clearance_keeps_a_carried_object_off_the_arms_that_stand_not_one_at_rest(shelves):
     """A sample of a carry (``object_moves``) keeps the object the margin from every arm that
     does not hold it; an object standing still (held for a handoff, or resting) does not, since
@@ -450,7 +438,7 @@ def test_arm_clearance_keeps_a_carried_object_off_the_arms_that_stand_not_one_at
             if not shelves.state_valid(home, pose, held):
                 continue
             found = shelves.closest_object_to_arms(0.1, held)
-            brute = _object_arm_distance_brute(shelves, held, 0.1)
+            brute = object_arm_distance_brute(shelves, held, 0.1)
             assert (found is None) == (brute is None)
             d = np.inf if found is None else found[0]
             if found is not None:
