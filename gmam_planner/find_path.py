@@ -31,6 +31,18 @@ from .timing import MotionSegment, path_duration
 from .workcell import IK_LINE_DAMPING, van_der_corput_order
 
 
+# what each reason of a failed single-arm motion (``FindPath.fail_reasons``) means
+MOTION_FAILURES = {
+    "retreat IK": "no straight line onto or off a grasp",
+    "lift IK": "no straight lift off or onto a surface",
+    "retreat collision": "the straight line onto or off a grasp collides",
+    "lift collision": "the straight lift collides",
+    "goal collision": "the arm's end configuration collides",
+    "roadmap": "no collision-free roadmap route",
+    "roadmap carrying": "no collision-free roadmap route carrying the object",
+}
+
+
 class FindPath:
     """One transition's motion: each moving arm's roadmap route, checked online."""
 
@@ -377,6 +389,24 @@ class FindPath:
     def _fail(self) -> None:
         self.find_path_failures += 1
         return None
+
+    def failure_summary(self, most: int = 3) -> str:
+        """Why the transitions tried failed, for an exhausted search's message: the ``most``
+        frequent reasons of the failed single-arm motions, e.g. ``"2 transitions tried, 2 failed;
+        failed motions: 2 x retreat IK (no straight line onto or off a grasp)"``."""
+        tried, failed = sum(self.attempts_by_edge.values()), sum(self.fail_by_edge.values())
+        if not tried:
+            return "no transition could be tried (no grasp or pose to go to)"
+        text = f"{tried} transition{'s' if tried != 1 else ''} tried, {failed} failed"
+        never = sorted(e for e, n in self.attempts_by_edge.items() if self.fail_by_edge[e] == n)
+        if never:  # an edge type none of whose transitions worked (the release at the goal, say)
+            text += " (every " + ", every ".join(f"{e} tried failed: {self.attempts_by_edge[e]}" for e in never) + ")"
+        if self.fail_reasons:
+            reasons = sorted(self.fail_reasons.items(), key=lambda kv: (-kv[1], kv[0]))[:most]
+            text += "; failed motions: " + ", ".join(
+                f"{count} x {why}" + (f" ({MOTION_FAILURES[why]})" if why in MOTION_FAILURES else "")
+                for why, count in reasons)
+        return text
 
     def transition(self, parent: Node, child: Node, c: Candidate) -> Transition | None:
         """Find_Path plus the candidate's plan-level description."""

@@ -100,7 +100,7 @@ class RandomMMP:
                     where = "no transition out of the tree succeeds" if online else \
                         "no plan over the precomputed poses and grasps"
                     return finish(EXHAUSTED, f"tree exhausted after {self.iterations} iterations "
-                                             f"({len(tree)} nodes): {where}")
+                                             f"({len(tree)} nodes): {where}; {ex.failure_summary()}")
                 self.iterations += 1
                 pick = None
                 if rng.random() < self.goal_bias:

@@ -410,7 +410,8 @@ class GmamSearch:
                     if best is not None:
                         return best_plan()
                     return finish(EXHAUSTED, f"search space exhausted after {self.expansions} expansions "
-                                             f"({len(open_set)} nodes): no plan over the precomputed poses and grasps")
+                                             f"({len(open_set)} nodes): no plan over the precomputed poses and grasps; "
+                                             f"{ex.failure_summary()}")
                 hw = 1.0 if best is None else w
                 u = min(live, key=lambda n: (n.cost + (1 + n.expanded) * hw * n.h, n.serial))
                 kids = ex.children(u)

@@ -534,6 +534,34 @@ def test_unreachable_and_trivial(setup):
     assert same.status == Status.SUCCESS and same.plan.transitions == []
 
 
+def test_an_exhausted_search_says_which_transitions_and_motions_failed(setup):
+    """Query 60 of the benchmark's seed 0: grasps exist at the start pose, but no straight line
+    leads onto any of them, so every approach fails and the search runs out of nodes."""
+    cell, wc, artifacts, planner, _ = setup
+    start, goal = random_queries(cell, wc, 61, seed=0)[60]
+    for method in ("gmam", "random_mmp"):
+        result = planner.plan(PlanningRequest(start, goal, 0.0, method, TIMEOUT, 60))
+        assert result.status == Status.UNREACHABLE
+        assert "no plan over the precomputed poses and grasps; 2 transitions tried, 2 failed " \
+               "(every approach tried failed: 2); failed motions: 2 x retreat IK (no straight line onto or " \
+               "off a grasp)" in result.message, result.message
+
+
+def test_failure_summaries_count_the_reasons_most_frequent_first():
+    from collections import Counter
+    from types import SimpleNamespace
+
+    from gmam_planner.find_path import FindPath
+    nothing = SimpleNamespace(attempts_by_edge=Counter(), fail_by_edge=Counter(), fail_reasons=Counter())
+    assert FindPath.failure_summary(nothing) == "no transition could be tried (no grasp or pose to go to)"
+    some = SimpleNamespace(attempts_by_edge=Counter(transfer=5, release=1), fail_by_edge=Counter(transfer=2, release=1),
+                           fail_reasons=Counter({"roadmap carrying": 2, "lift IK": 1, "odd": 1, "goal collision": 1}))
+    assert FindPath.failure_summary(some, most=2) == (
+        "6 transitions tried, 3 failed (every release tried failed: 1); failed motions: 2 x roadmap carrying "
+        "(no collision-free roadmap route carrying the object), 1 x goal collision (the arm's end configuration "
+        "collides)")
+
+
 def test_status_codes_match_the_service():
     srv = (ROOT / "gmam_msgs_py" / "gmam_msgs" / "srv" / "PlanManipulation.srv").read_text()
     for status in Status:
