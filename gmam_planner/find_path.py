@@ -390,13 +390,15 @@ class FindPath:
         self.find_path_failures += 1
         return None
 
-    def failure_summary(self, most: int = 3) -> str:
+    def failure_summary(self, most: int = 3, exhausted: bool = True) -> str:
         """Why the transitions tried failed, for an exhausted search's message: the ``most``
         frequent reasons of the failed single-arm motions, e.g. ``"2 transitions tried, 2 failed;
-        failed motions: 2 x retreat IK (no straight line onto or off a grasp)"``."""
+        failed motions: 2 x retreat IK (no straight line onto or off a grasp)"``; ``exhausted``: the
+        search ran out of nodes (not out of time)."""
         tried, failed = sum(self.attempts_by_edge.values()), sum(self.fail_by_edge.values())
         if not tried:
-            return "no transition could be tried (no grasp or pose to go to)"
+            return "no transition could be tried (no grasp or pose to go to)" if exhausted else \
+                "no transition tried yet"
         text = f"{tried} transition{'s' if tried != 1 else ''} tried, {failed} failed"
         never = sorted(e for e, n in self.attempts_by_edge.items() if self.fail_by_edge[e] == n)
         if never:  # an edge type none of whose transitions worked (the release at the goal, say)

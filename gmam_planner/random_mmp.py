@@ -157,7 +157,8 @@ class RandomMMP:
                     return solved(ex, child, stats, t0, checks0, self.iterations)
         except SearchTimeout:
             return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
-                                   f"({self.iterations} iterations, {len(tree)} nodes)")
+                                   f"({self.iterations} iterations, {len(tree)} nodes); "
+                                   f"{ex.failure_summary(exhausted=False)}")
 
 
 __all__ = ["RandomMMP"]

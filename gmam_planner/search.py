@@ -442,7 +442,8 @@ class GmamSearch:
             if best is not None:
                 return best_plan()
             return finish(TIMEOUT, f"timed out after {ex.deadline.elapsed():.2f} s "
-                                   f"({self.expansions} expansions, {len(open_set)} nodes)")
+                                   f"({self.expansions} expansions, {len(open_set)} nodes); "
+                                   f"{ex.failure_summary(exhausted=False)}")
 
 
 __all__ = ["AutomatonHeuristic", "verify_chain", "EXHAUSTED", "GmamSearch", "SUCCESS", "SearchResult", "TIMEOUT", "build_plan",

@@ -484,6 +484,8 @@ def test_timeout_returns_promptly(setup):
         elapsed = time.monotonic() - t0
         assert result.status == Status.TIMEOUT, result.message
         assert elapsed < 1.5
+        # what it tried by then: "... transitions tried, ... failed", or that it could try none
+        assert "tried" in result.message.split("; ", 1)[1], result.message
         assert result.statistics is not None and result.statistics.search_time > 0.0
 
 
@@ -554,6 +556,7 @@ def test_failure_summaries_count_the_reasons_most_frequent_first():
     from gmam_planner.find_path import FindPath
     nothing = SimpleNamespace(attempts_by_edge=Counter(), fail_by_edge=Counter(), fail_reasons=Counter())
     assert FindPath.failure_summary(nothing) == "no transition could be tried (no grasp or pose to go to)"
+    assert FindPath.failure_summary(nothing, exhausted=False) == "no transition tried yet"  # out of time
     some = SimpleNamespace(attempts_by_edge=Counter(transfer=5, release=1), fail_by_edge=Counter(transfer=2, release=1),
                            fail_reasons=Counter({"roadmap carrying": 2, "lift IK": 1, "odd": 1, "goal collision": 1}))
     assert FindPath.failure_summary(some, most=2) == (
