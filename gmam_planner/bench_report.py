@@ -140,6 +140,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
         lines += ["", f"The paper's numbers are for 350+ experiments with a {PAPER_TIMEOUT / 60:g} min timeout; "
                       f"path quality is the duration of the solution path."]
     lines += profile_markdown(summary, methods, METHOD_LABELS, overlapped=bool(meta.get("overlap_motions")))
+    lines += _unsolved_markdown(doc["rows"], methods)
     if plots:
         lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     v, mc = meta["versions"], meta["machine"]
@@ -152,6 +153,20 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
               + f", {mc['platform']}",
               f"- wall time {meta['wall_time']:.1f} s, started {meta['started']}", ""]
     return "\n".join(lines)
+
+
+def _unsolved_markdown(rows: list[dict], methods: Sequence[str]) -> list[str]:
+    """The rows no plan came back for, with the planner's own words for why (its status and
+    message: what an exhausted search tried, where a timeout stopped)."""
+    failed = sorted((r for r in rows if not r["success"]), key=lambda r: (r["query"], methods.index(r["method"])))
+    lines = ["", "## Queries not solved", ""]
+    if not failed:
+        return lines + ["Every method solved every query."]
+    lines += ["| Query | Method | Status | Message |", "|---|---|---|---|"]
+    for r in failed:
+        message = str(r.get("message", "")).replace("|", "\\|").replace("\n", " ")
+        lines.append(f"| {r['query']} | {METHOD_LABELS[r['method']]} | {r['status']} | {message} |")
+    return lines
 
 
 def success_curve(rows: list[dict], method: str, timeout: float, points: int = 200) -> tuple[list[float], list[float]]:

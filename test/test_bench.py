@@ -230,6 +230,24 @@ def test_summary_counts_plans_that_fail_the_check():
     assert "checked_plans" not in summarize(HAND, METHODS)["gmam"]  # a bench run without --check
 
 
+def test_the_summary_lists_the_unsolved_rows_with_the_planners_words(small):
+    _, _, doc = small
+    rows = [row(0, "gmam", "SUCCESS", 2.0, 10, 12.0, 4, message="plan found"),
+            row(0, "random_mmp", "TIMEOUT", 60.0, message="timed out after 60.00 s (7 iterations, 8 nodes); "
+                                                          "3 transitions tried, 1 failed"),
+            row(1, "random_mmp", "UNREACHABLE", 0.5, message="no plan | a pipe\nand a newline"),
+            row(1, "gmam", "UNREACHABLE", 0.4, message="search space exhausted")]
+    md = bench_report.summary_markdown({**doc, "rows": rows})
+    section = md.split("## Queries not solved", 1)[1].split("\n## ", 1)[0].strip().splitlines()
+    assert section == ["| Query | Method | Status | Message |", "|---|---|---|---|",
+                       "| 0 | Random-MMP | TIMEOUT | timed out after 60.00 s (7 iterations, 8 nodes); "
+                       "3 transitions tried, 1 failed |",
+                       "| 1 | G_MAM search | UNREACHABLE | search space exhausted |",  # in the run's method order
+                       "| 1 | Random-MMP | UNREACHABLE | no plan \\| a pipe and a newline |"]
+    solved = [r for r in rows if r["success"]]
+    assert "Every method solved every query." in bench_report.summary_markdown({**doc, "rows": solved})
+
+
 def test_same_seed_same_queries(small):
     from gmam_planner.cell import load_cell
     from gmam_planner.queries import random_queries
