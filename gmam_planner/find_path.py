@@ -391,7 +391,8 @@ class FindPath:
         return None
 
     def failure_summary(self, most: int = 3, exhausted: bool = True) -> str:
-        """Why the transitions tried failed, for an exhausted search's message: the ``most``
+        """What the search tried and why it failed, for the message of a search that ran out of
+        nodes or of time: the counts of the transitions tried and failed, and the ``most``
         frequent reasons of the failed single-arm motions, e.g. ``"2 transitions tried, 2 failed;
         failed motions: 2 x retreat IK (no straight line onto or off a grasp)"``; ``exhausted``: the
         search ran out of nodes (not out of time)."""
