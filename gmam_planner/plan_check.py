@@ -278,18 +278,32 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
                     pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasps[carrier[0]])
                 if not wc.state_valid(configs, pose, {a: grasps[a] for a in holders} or None, object_moves=carried):
                     pairs = "; ".join(f"{p[0]} with {p[1]} ({-p[2] * 1000:.1f} mm deep)" for p in wc.colliding_pairs()[:3])
-                    if not pairs and wc.arm_clearance:
-                        near = (wc.closest_between_arms(wc.arm_clearance, holders)
-                                or wc.closest_to_bodies(wc.arm_clearance, carried=bool(holders))
-                                or (wc.closest_object_to_arms(wc.arm_clearance, holders) if carried else None))
-                        if near is not None:
-                            pairs = (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
-                                     f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")
+                    if not pairs:
+                        pairs = _margin_broken(wc, holders, carried)
                     return [f"collision between points {i - 1} and {i} ({tr.times[i - 1]:.2f}-{tr.times[i]:.2f} s): "
                             f"{pairs or 'contact'}"]
     finally:
         wc.set_configs({a: wc.home(a) for a in arms})
     return []
+
+
+def _margin_broken(wc, holders: list[str], carried: bool) -> str:
+    """Which margin a state without contacts breaks (``collision.clearance`` from an obstacle
+    box, ``collision.arm_clearance`` between arms, from a body, or of a carried object from an
+    arm not holding it), named with the two things and their distance; '' when none is found."""
+    from .distances import CONTACT_TOLERANCE
+    near = wc.closest_obstacle(wc.clearance, carried=bool(holders)) if wc.clearance else None
+    if near is not None and near[0] < wc.clearance - CONTACT_TOLERANCE:
+        return (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
+                f"collision.clearance {wc.clearance * 1000:.1f} mm")
+    if wc.arm_clearance:
+        near = (wc.closest_between_arms(wc.arm_clearance, holders)
+                or wc.closest_to_bodies(wc.arm_clearance, carried=bool(holders))
+                or (wc.closest_object_to_arms(wc.arm_clearance, holders) if carried else None))
+        if near is not None:
+            return (f"{near[1]} with {near[2]} {near[0] * 1000:.1f} mm apart, closer than "
+                    f"collision.arm_clearance {wc.arm_clearance * 1000:.1f} mm")
+    return ""
 
 
 __all__ = ["APPROACH_RANGE", "RESOLUTION", "check_bag", "check_resolution", "check_trajectory", "closest_approach",

@@ -36,10 +36,12 @@ masks only when a broadphase pair is created, so every switch re-creates the pai
 and object teleported away for one collision pass, about the cost of 20 checks).
 
 With ``collision.clearance`` c > 0 every obstacle box also has an invisible shadow, the box
-grown by c on every side (at its edges and corners up to sqrt(3) c from the box): the arms are
-checked against the shadows (bit 3+n) and the object against the boxes themselves (bit 2+n)
-and, while an arm holds it, against the shadows but for a top face it is above (where it is
-picked or placed: a stable pose is 2 mm above its surface).  pybullet's default filter pairs two
+swept by a ball of radius c + 2 mm (the convex hull of its corners with that collision margin):
+the arms are checked against the shadows (bit 3+n) and the object against the boxes themselves
+(bit 2+n) and, while an arm holds it, against the shadows too.  A link or carried object that
+touches a shadow is then measured against the box by Bullet's closest points, so the clearance
+is exact, at faces, edges and corners alike; the carried object keeps none from a top face it
+is above (where it is picked or placed: a stable pose is 2 mm above its surface).  pybullet's default filter pairs two
 bodies when either one's group meets the other's mask, hence the bits of their own.
 
 A contact counts when its signed distance is below ``-CONTACT_TOLERANCE`` (0.1 mm), so
@@ -241,9 +243,12 @@ class Workcell(DistanceQueries):
         self.clearance = float(cell.clearance)
         self.arm_clearance = float(cell.arm_clearance)  # collision.arm_clearance, checked in state_valid
         self._shadow_bodies: dict[int, str] = {}
+        self._shadow_box: dict[int, int] = {}  # shadow -> the obstacle box it stands for
         if self.clearance > 0.0:
             for box in cell.obstacles:
-                self._shadow_bodies[self._static_box(box, grow=self.clearance, visible=False)] = box.name
+                shadow = self._make_shadow(box, self.clearance + GROWN_SLACK)
+                self._shadow_bodies[shadow] = box.name
+                self._shadow_box[shadow] = self._obstacle_bodies[box.name]
         # collision.arm_clearance: grown copies of the robots' body parts, which the contact pass
         # meets first (an arm or carried object is measured only against a part whose copy it touches)
         self._grown: dict[int, tuple[int, int]] = {}
@@ -347,12 +352,41 @@ class Workcell(DistanceQueries):
                                               baseOrientation=pose.orientation.tolist()))
         return out
 
-    def _static_box(self, box: Box, grow: float = 0.0, visible: bool = True) -> int:
-        """A static body for obstacle ``box``, grown by ``grow`` on every side."""
-        body = self._make_box([s + 2.0 * grow for s in box.size], box.color if visible else None, mass=0.0)
+    def _static_box(self, box: Box) -> int:
+        """A static body for obstacle ``box``."""
+        body = self._make_box(list(box.size), box.color, mass=0.0)
         self._pb.resetBasePositionAndOrientation(body, list(box.position), yaw_quat(box.yaw).tolist())
         self._owner[(body, -1)] = -1
         return body
+
+    def _make_shadow(self, box: Box, grow: float) -> int:
+        """An invisible static copy of obstacle ``box`` rounded by ``grow``: the convex hull of
+        its corners with Bullet's collision margin ``grow``, that is the box swept by a ball of
+        that radius (a box grown on every side would reach sqrt(3) x ``grow`` at its corners).
+        A contact with it means "maybe within ``grow`` of the box";
+        :meth:`_near_obstacles` decides by Bullet's closest points to the box itself."""
+        pb = self._pb
+        hx, hy, hz = (s / 2 for s in box.size)
+        corners = [[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        shape = pb.createCollisionShape(pybullet.GEOM_MESH, vertices=corners)
+        body = pb.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=-1,
+                                  basePosition=list(box.position), baseOrientation=yaw_quat(box.yaw).tolist())
+        pb.changeDynamics(body, -1, collisionMargin=grow)
+        self._owner[(body, -1)] = -1
+        return body
+
+    def _near_obstacles(self, near: set) -> bool:
+        """Whether any (body, link, shadow) of ``near`` (an arm link, or a carried object, that
+        touched an obstacle's shadow) is closer than ``collision.clearance`` to the obstacle box
+        itself, by Bullet's closest points; for the object, not from a top face it is above
+        (the normal on the box within 25 degrees of up: where it is picked or placed)."""
+        c, obj = self.clearance, self._object
+        for body, link, shadow in near:
+            for p in pybullet.getClosestPoints(body, self._shadow_box[shadow], c, linkIndexA=link,
+                                               physicsClientId=self._cid):
+                if p[8] < c - CONTACT_TOLERANCE and (body != obj or p[7][2] <= SUPPORT_NORMAL_Z):
+                    return True
+        return False
 
     def _make_box(self, size, color, mass: float) -> int:
         """A box body; ``color`` None makes it invisible (collision shape only)."""
@@ -641,10 +675,16 @@ class Workcell(DistanceQueries):
             self._streak = self._streak + 1 if self._streak_arm == me else 1
             self._streak_arm = me
             self._set_mode(me if self._streak >= MODE_SWITCH_STREAK else -1)
-        owner, grown = self._owner, self._grown
+        owner, grown, shadows = self._owner, self._grown, self._shadow_bodies
         touched = set()  # (link body, link, part body, part link) within a grown body part
+        near = set()  # (link body, link, shadow) within an obstacle's shadow
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
+                continue
+            if shadows and (c[1] in shadows or c[2] in shadows):
+                inner, shadow = ((c[2], c[4]), c[1]) if c[1] in shadows else ((c[1], c[3]), c[2])
+                if owner.get(inner, -3) == me:
+                    near.add((*inner, shadow))
                 continue
             oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
             if ob == GROWN and oa == me:
@@ -653,6 +693,8 @@ class Workcell(DistanceQueries):
                 touched.add((c[2], c[4], *grown[c[1]]))
             elif (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
                 return False
+        if near and self._near_obstacles(near):
+            return False
         return not touched or not self._within_margin_of_bodies(touched, self.arm_clearance)
 
     def state_valid(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
@@ -684,8 +726,15 @@ class Workcell(DistanceQueries):
         shadows, grown = self._shadow_bodies, self._grown
         carried = bool(holding) and object_pose is not None
         touched = set()  # (arm or object body, link, part body, part link) within a grown body part
+        near = set()  # (arm or object body, link, shadow) within an obstacle's shadow
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
+                continue
+            if shadows and (c[1] in shadows or c[2] in shadows):
+                # the clearance holds for the arms and a carried object, not for an object at rest
+                inner, shadow = ((c[2], c[4]), c[1]) if c[1] in shadows else ((c[1], c[3]), c[2])
+                if inner[0] != obj or holding:
+                    near.add((*inner, shadow))
                 continue
             if grown and (c[1] in grown or c[2] in grown):
                 # the margin holds for the arms and a carried object, not for an object at rest
@@ -697,12 +746,8 @@ class Workcell(DistanceQueries):
                 continue
             if c[2] == obj and (c[1], c[3]) in allowed:
                 continue
-            if shadows and obj in (c[1], c[2]) and (c[1] in shadows or c[2] in shadows):
-                # the clearance holds for the carried object, but not from a top face it is
-                # above (where it is picked or placed), nor for an object at rest
-                up = c[7][2] if c[1] == obj else -c[7][2]  # the normal on the shadow, upwards
-                if not holding or up > SUPPORT_NORMAL_Z:
-                    continue
+            return False
+        if near and self._near_obstacles(near):
             return False
         if self.arm_clearance > 0.0:
             if touched and self._within_margin_of_bodies(touched, self.arm_clearance):
@@ -716,8 +761,9 @@ class Workcell(DistanceQueries):
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""
         out = []
+        margins = self._grown.keys() | self._shadow_bodies.keys()  # touching one is not a collision
         for c in self._contacts():
-            if c[8] < -CONTACT_TOLERANCE and c[1] not in self._grown and c[2] not in self._grown:
+            if c[8] < -CONTACT_TOLERANCE and c[1] not in margins and c[2] not in margins:
                 out.append((self._name(c[1], c[3]), self._name(c[2], c[4]), float(c[8])))
         return out
 

@@ -65,12 +65,16 @@ def _plan_both(cell, wc, query, request_seed):
 def test_a_plan_with_clearance_keeps_every_arm_that_far_from_every_obstacle(padded):
     cell, wc = padded
     # query 2 of seed 4: without clearance, its plan passes 5 mm from a box
-    plain_wc, plain, plan, *_ = _plan_both(cell, wc, (4, 2), 5)
+    plain_wc, plain, plan, home, start, goal = _plan_both(cell, wc, (4, 2), 5)
     try:
         assert closest_approach(plain_wc, plain.trajectory)[0] < CLEARANCE
-        # at every sample the check looks at; 0.1 mm: the depth below which any contact is
-        # ignored, here the shadow's
+        # at every sample the check looks at; 0.1 mm: the tolerance every check allows
         assert closest_approach(wc, plan.trajectory)[0] >= CLEARANCE - 1e-4
+        # the checker in the padded cell holds the plain plan to the clearance, and says so
+        problems = check_trajectory(wc, plain.trajectory, home, start, goal, cell.planner.goal_tolerance,
+                                    cell.planner.check_resolution, "")
+        assert problems[0].endswith(f"mm apart, closer than collision.clearance {CLEARANCE * 1000:.1f} mm")
+        assert "obstacle/" in problems[0]
     finally:
         plain_wc.close()
 

@@ -250,8 +250,9 @@ def test_clearance_keeps_the_arms_that_far_from_every_obstacle(shelves):
             if d < clearance - 0.001:  # free, but within the clearance
                 near.append(q)
                 assert not padded.arm_valid(arm, q) and not padded.state_valid({arm: q})
-                assert any(p[1].endswith("+clearance") for p in padded.colliding_pairs())
-            elif d > 2.0 * clearance:  # the grown box's corners reach sqrt(3) x clearance
+                assert padded.colliding_pairs() == []  # no contact: a margin, which gmam check names
+                assert padded.closest_obstacle(clearance)[0] == pytest.approx(d, abs=1e-9)
+            elif d > clearance + 0.001:  # the shadow is the box swept by a ball: exact at its corners too
                 far.append(q)
                 assert padded.arm_valid(arm, q) and padded.state_valid({arm: q})
         # the same in the arm's own filter mode, which a run of arm_valid calls switches to
@@ -276,6 +277,70 @@ def test_clearance_keeps_the_arms_that_far_from_every_obstacle(shelves):
     finally:
         padded.close()
         shelves.set_configs({a: shelves.home(a) for a in shelves.arms})
+
+
+@pytest.mark.parametrize("cell_name", ["shelves", "table"])
+def test_the_rounded_shadows_decide_as_the_exact_distances_to_the_boxes_do(request, cell_name):
+    """With collision.clearance the arms (and a carried object) meet each box's shadow, the box
+    swept by a ball a little larger than the clearance, and only what touches one is measured:
+    on random states, arm_valid and state_valid (an arm alone, and holding the object at its
+    hand) say what Bullet's closest points to the boxes themselves say, at edges and corners
+    as at faces."""
+    from gmam_planner.distances import SUPPORT_NORMAL_Z
+    plain: Workcell = request.getfixturevalue(cell_name)
+    clearance = 0.02
+    padded = Workcell(dataclasses.replace(plain.cell, clearance=clearance))
+    boxes = list(plain._obstacle_bodies.values())
+
+    def within(body, link=-1, spare_tops=False):
+        for box in boxes:
+            for p in pybullet.getClosestPoints(body, box, clearance, linkIndexA=link, physicsClientId=plain._cid):
+                if p[8] < clearance - 1e-4 and not (spare_tops and p[7][2] > SUPPORT_NORMAL_Z):
+                    return True
+        return False
+
+    try:
+        home = {a: plain.home(a) for a in plain.arms}
+        rng = np.random.default_rng(4)
+
+        def draws():
+            """Random configurations of one arm, and the last free ones on the way from one
+            towards another until it collides (near something: an obstacle, mostly)."""
+            for i in range(400):
+                arm = plain.arms[i % len(plain.arms)]
+                lo, hi = plain._arm[arm].lo, plain._arm[arm].hi
+                q0, q1 = rng.uniform(lo, hi), rng.uniform(lo, hi)
+                yield arm, q0
+                free = []
+                for t in np.linspace(0.0, 1.0, 60)[1:]:
+                    q = q0 + (q1 - q0) * t
+                    if not plain.state_valid({**home, arm: q}):
+                        break
+                    free.append(q)
+                yield from ((arm, q) for q in free[-4:])
+
+        near = near_object = checked = 0
+        for arm, q in draws():
+            configs = {**home, arm: q}
+            if not plain.state_valid(configs):
+                continue
+            a = plain._arm[arm]
+            close = any(within(a.body, link) for link in a.links)
+            near += close
+            assert padded.arm_valid(arm, configs[arm]) == (not close)
+            assert padded.state_valid(configs) == (not close)
+            held, at_hand = {arm: Pose.identity()}, plain.fk(arm, configs[arm])
+            if plain.state_valid(configs, at_hand, held):
+                checked += 1
+                obj = within(plain._object, spare_tops=True)
+                near_object += obj and not close
+                assert padded.state_valid(configs, at_hand, held) == (not (close or obj))
+                assert padded.state_valid(configs, at_hand) == (not close)  # at rest: none for the object
+            plain.set_object_pose(None)
+        assert near >= 10 and near_object >= 3 and checked >= 100
+    finally:
+        plain.set_configs({a: plain.home(a) for a in plain.arms})
+        padded.close()
 
 
 def test_arm_clearance_keeps_two_arms_that_far_apart_but_hands_holding_together(shelves):
