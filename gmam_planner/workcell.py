@@ -705,7 +705,9 @@ class Workcell(DistanceQueries):
         ``object_pose`` None hides the object.  ``holding`` maps arm -> grasp; those arms' hand
         links (the wrist link, into which hand and gripper base are merged, and the two
         fingers) may touch the object.  Any other contact with the object, including the
-        object against obstacles, is a collision.  With ``collision.arm_clearance``, two arms
+        object against obstacles, is a collision.  With ``collision.clearance``, so is an arm,
+        or a held object but from a top face it is above, closer than it to an obstacle box
+        (:meth:`_near_obstacles`).  With ``collision.arm_clearance``, two arms
         closer than it are too (:meth:`arms_apart`), but the hands of two arms in ``holding``,
         and so are an arm or a held object that close to a robot's body; and, when
         ``object_moves`` (the holding arms carry it: a sample of a carry), the object that
