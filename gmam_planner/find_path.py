@@ -404,6 +404,8 @@ class FindPath:
         never = sorted(e for e, n in self.attempts_by_edge.items() if self.fail_by_edge[e] == n)
         if never:  # an edge type none of whose transitions worked (the release at the goal, say)
             text += " (every " + ", every ".join(f"{e} tried failed: {self.attempts_by_edge[e]}" for e in never) + ")"
+        if "release" not in self.attempts_by_edge:  # the last transition of every plan
+            text += "; the object never reached the goal pose" + ("" if exhausted else " yet")
         if self.fail_reasons:
             reasons = sorted(self.fail_reasons.items(), key=lambda kv: (-kv[1], kv[0]))[:most]
             text += "; failed motions: " + ", ".join(

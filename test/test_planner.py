@@ -545,8 +545,8 @@ def test_an_exhausted_search_says_which_transitions_and_motions_failed(setup):
         result = planner.plan(PlanningRequest(start, goal, 0.0, method, TIMEOUT, 60))
         assert result.status == Status.UNREACHABLE
         assert "no plan over the precomputed poses and grasps; 2 transitions tried, 2 failed " \
-               "(every approach tried failed: 2); failed motions: 2 x retreat IK (no straight line onto or " \
-               "off a grasp)" in result.message, result.message
+               "(every approach tried failed: 2); the object never reached the goal pose; failed motions: " \
+               "2 x retreat IK (no straight line onto or off a grasp)" in result.message, result.message
 
 
 def test_failure_summaries_count_the_reasons_most_frequent_first():
@@ -559,10 +559,15 @@ def test_failure_summaries_count_the_reasons_most_frequent_first():
     assert FindPath.failure_summary(nothing, exhausted=False) == "no transition tried yet"  # out of time
     some = SimpleNamespace(attempts_by_edge=Counter(transfer=5, release=1), fail_by_edge=Counter(transfer=2, release=1),
                            fail_reasons=Counter({"roadmap carrying": 2, "lift IK": 1, "odd": 1, "goal collision": 1}))
-    assert FindPath.failure_summary(some, most=2) == (
+    assert FindPath.failure_summary(some, most=2) == (  # a release at the goal was tried: no word of it
         "6 transitions tried, 3 failed (every release tried failed: 1); failed motions: 2 x roadmap carrying "
         "(no collision-free roadmap route carrying the object), 1 x goal collision (the arm's end configuration "
         "collides)")
+    some.attempts_by_edge = Counter(transfer=5)
+    some.fail_by_edge = Counter(transfer=2)
+    assert FindPath.failure_summary(some, most=1, exhausted=False) == (
+        "5 transitions tried, 2 failed; the object never reached the goal pose yet; failed motions: "
+        "2 x roadmap carrying (no collision-free roadmap route carrying the object)")
 
 
 def test_status_codes_match_the_service():
