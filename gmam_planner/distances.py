@@ -32,6 +32,12 @@ SUPPORT_NORMAL_Z = 0.9
 GROWN_SLACK = 0.002  # m
 
 
+def _box_gap2(lo_a, hi_a, lo_b, hi_b) -> float:
+    """The squared distance between two axis-aligned boxes (0 where they overlap), in plain
+    Python: a handful of floats, where numpy's per-call cost would dominate."""
+    return sum(max(lo_b[k] - hi_a[k], lo_a[k] - hi_b[k], 0.0) ** 2 for k in range(3))
+
+
 class DistanceQueries:
     """Closest-point measures and margin tests of a :class:`~gmam_planner.workcell.Workcell`."""
 
@@ -126,9 +132,8 @@ class DistanceQueries:
         for x, (_, _, (lo_a, hi_a), _) in enumerate(cached):
             for y in range(x + 1, len(cached)):
                 lo_b, hi_b = cached[y][2]
-                # the arms' union boxes first, in plain Python (a handful of floats: numpy's
-                # per-call cost would dominate), then link by link for arms that close
-                if sum(max(lo_b[k] - hi_a[k], lo_a[k] - hi_b[k], 0.0) ** 2 for k in range(3)) > w2:
+                # the arms' union boxes first, then link by link for arms that close
+                if _box_gap2(lo_a, hi_a, lo_b, hi_b) > w2:
                     continue
                 boxes_a, boxes_b = self._box_array(cached[x]), self._box_array(cached[y])
                 gaps = np.maximum(np.maximum(boxes_b[None, :, 0] - boxes_a[:, None, 1],
@@ -172,19 +177,15 @@ class DistanceQueries:
         first (kept per configuration, :meth:`_arm_boxes`), then link by link."""
         lo, hi = pybullet.getAABB(self._object, -1, physicsClientId=self._cid)
         w2 = within * within
-
-        def apart(lo_b, hi_b) -> bool:
-            return sum(max(lo_b[k] - hi[k], lo[k] - hi_b[k], 0.0) ** 2 for k in range(3)) > w2
-
         for arm in self.arms:
             if arm in holders:
                 continue
             cached = self._arm_boxes(arm)
-            if apart(*cached[2]):
+            if _box_gap2(lo, hi, *cached[2]) > w2:
                 continue
             a = self._arm[arm]
             for link, box in zip(a.link_order, cached[1]):
-                if apart(*box):
+                if _box_gap2(lo, hi, *box) > w2:
                     continue
                 for c in pybullet.getClosestPoints(self._object, a.body, within, linkIndexB=link,
                                                    physicsClientId=self._cid):
@@ -242,7 +243,7 @@ class DistanceQueries:
         cylinder by its dimensions, which covers the rounded shape), and the part each stands
         for: {copy body: (part body, part link)}.  A copy pairs only with the arm links the SRDF
         checks against its part (and with the object), so a contact with it in the contact
-        pass means "maybe within the margin" (:meth:`_within_margin_of_bodies` decides)."""
+        pass means "maybe within the margin" (:meth:`_within_margins` decides)."""
         from .workcell import WorkcellError
         pb = self._pb
         grown: dict[int, tuple[int, int]] = {}
@@ -283,14 +284,19 @@ class DistanceQueries:
                         pb.setCollisionFilterPair(copy, a.body, -1, link, 0)
         return grown
 
-    def _within_margin_of_bodies(self, touched: set, margin: float) -> bool:
-        """Whether any (body, link, part body, part link) of ``touched`` (an arm link or the
-        object that touched a grown copy of a body part) is closer than ``margin`` to the part
-        itself, measured by Bullet's closest points."""
-        for body, link, pbody, plink in touched:
-            for c in pybullet.getClosestPoints(body, pbody, margin, linkIndexA=link, linkIndexB=plink,
+    def _within_margins(self, touched: set) -> bool:
+        """Whether any (body, link, copy) of ``touched`` (an arm link or the object that touched
+        a margin's grown copy: an obstacle's shadow, a body part's copy) is closer than the
+        copy's margin to what it stands for, by Bullet's closest points; against an obstacle
+        box, the object not from a top face it is above (the normal on the box within 25
+        degrees of up: where it is picked or placed)."""
+        copies, obj = self._copies, self._object
+        for body, link, copy in touched:
+            target, target_link, margin, spare_tops = copies[copy]
+            for c in pybullet.getClosestPoints(body, target, margin, linkIndexA=link, linkIndexB=target_link,
                                                physicsClientId=self._cid):
-                if c[8] < margin - CONTACT_TOLERANCE:
+                top = spare_tops and body == obj and c[7][2] > SUPPORT_NORMAL_Z  # the object above a top face
+                if c[8] < margin - CONTACT_TOLERANCE and not top:
                     return True
         return False
 

@@ -179,10 +179,6 @@ def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = R
     wc, tr = workcell, trajectory
     last = len(tr.times) - 1
 
-    def moves(i: int) -> bool:
-        a, b = tr.object_pose(i - 1), tr.object_pose(i)
-        return a.distance(b) > 1e-9 or a.angle(b) > 1e-9
-
     def measure(interval: int, point: int | None):
         found = None
         if arms:
@@ -194,7 +190,7 @@ def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = R
                     handing = set().union(*holders)
             found = wc.closest_between_arms(within, handing)
         if carried and point is not None and _place_carried(wc, tr, point) and \
-                ((point > 0 and moves(point)) or (point < last and moves(point + 1))):
+                ((point > 0 and _object_moves(tr, point)) or (point < last and _object_moves(tr, point + 1))):
             near = wc.closest_object_to_arms(within, holder_arms(tr.holding[point]))
             if near is not None and (found is None or near[0] < found[0]):
                 found = near
@@ -263,8 +259,8 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
         for i in range(1, len(tr.times)):
             before, after = holder_arms(tr.holding[i - 1]), holder_arms(tr.holding[i])
             qa, qb = P[i - 1], P[i]
-            pa, pb = tr.object_pose(i - 1), tr.object_pose(i)
-            carried = pa.distance(pb) > 1e-9 or pa.angle(pb) > 1e-9
+            pa = tr.object_pose(i - 1)
+            carried = _object_moves(tr, i)
             holders = before if before == after else sorted(set(before) | set(after))
             grasps = {a: pa.inverse() * wc.fk(a, qa[cols[a]]) for a in holders}
             carrier = [a for a in before if a in after]
@@ -285,6 +281,12 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     finally:
         wc.set_configs({a: wc.home(a) for a in arms})
     return []
+
+
+def _object_moves(tr: Trajectory, i: int) -> bool:
+    """Whether the object moves between trajectory points i-1 and i (it is carried there)."""
+    a, b = tr.object_pose(i - 1), tr.object_pose(i)
+    return a.distance(b) > 1e-9 or a.angle(b) > 1e-9
 
 
 def _margin_broken(wc, holders: list[str], carried: bool) -> str:

@@ -69,7 +69,7 @@ with quiet_stdout((1, 2)):  # the module prints its build time on import
 
 from .baxter_model import BAXTER_SRDF, BAXTER_URDF, FINGER_OPEN, find_share_dir, merged_links, srdf_disabled_pairs
 from .cell import ARM_JOINTS, Box, Cell
-from .distances import CONTACT_TOLERANCE, GROWN_SLACK, SUPPORT_NORMAL_Z, DistanceQueries
+from .distances import CONTACT_TOLERANCE, GROWN_SLACK, DistanceQueries
 from .geometry import Pose, yaw_quat
 
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
@@ -242,20 +242,23 @@ class Workcell(DistanceQueries):
         # invisible shadow), and so does a carried object but above a top face (state_valid)
         self.clearance = float(cell.clearance)
         self.arm_clearance = float(cell.arm_clearance)  # collision.arm_clearance, checked in state_valid
+        # Both margins work alike: the contact pass meets invisible grown copies, and only an arm
+        # link or carried object touching one is measured (_within_margins) against what the copy
+        # stands for: {copy: (body, link, margin, whether a top face it is above is spared)}
+        self._copies: dict[int, tuple[int, int, float, bool]] = {}
         self._shadow_bodies: dict[int, str] = {}
-        self._shadow_box: dict[int, int] = {}  # shadow -> the obstacle box it stands for
         if self.clearance > 0.0:
             for box in cell.obstacles:
                 shadow = self._make_shadow(box, self.clearance + GROWN_SLACK)
                 self._shadow_bodies[shadow] = box.name
-                self._shadow_box[shadow] = self._obstacle_bodies[box.name]
-        # collision.arm_clearance: grown copies of the robots' body parts, which the contact pass
-        # meets first (an arm or carried object is measured only against a part whose copy it touches)
+                self._copies[shadow] = (self._obstacle_bodies[box.name], -1, self.clearance, True)
+        # collision.arm_clearance: grown copies of the robots' body parts
         self._grown: dict[int, tuple[int, int]] = {}
         if self.arm_clearance > 0.0:
             self._grown = self._make_grown_parts(self.arm_clearance + GROWN_SLACK)
-            for copy in self._grown:
+            for copy, part in self._grown.items():
                 self._owner[(copy, -1)] = GROWN
+                self._copies[copy] = (*part, self.arm_clearance, False)
         # object
         assert cell.obj is not None
         self._object = self._make_box(cell.obj.size, (0.95, 0.55, 0.1, 1.0), mass=0.0)
@@ -364,7 +367,7 @@ class Workcell(DistanceQueries):
         its corners with Bullet's collision margin ``grow``, that is the box swept by a ball of
         that radius (a box grown on every side would reach sqrt(3) x ``grow`` at its corners).
         A contact with it means "maybe within ``grow`` of the box";
-        :meth:`_near_obstacles` decides by Bullet's closest points to the box itself."""
+        :meth:`_within_margins` decides by Bullet's closest points to the box itself."""
         pb = self._pb
         hx, hy, hz = (s / 2 for s in box.size)
         corners = [[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
@@ -374,19 +377,6 @@ class Workcell(DistanceQueries):
         pb.changeDynamics(body, -1, collisionMargin=grow)
         self._owner[(body, -1)] = -1
         return body
-
-    def _near_obstacles(self, near: set) -> bool:
-        """Whether any (body, link, shadow) of ``near`` (an arm link, or a carried object, that
-        touched an obstacle's shadow) is closer than ``collision.clearance`` to the obstacle box
-        itself, by Bullet's closest points; for the object, not from a top face it is above
-        (the normal on the box within 25 degrees of up: where it is picked or placed)."""
-        c, obj = self.clearance, self._object
-        for body, link, shadow in near:
-            for p in pybullet.getClosestPoints(body, self._shadow_box[shadow], c, linkIndexA=link,
-                                               physicsClientId=self._cid):
-                if p[8] < c - CONTACT_TOLERANCE and (body != obj or p[7][2] <= SUPPORT_NORMAL_Z):
-                    return True
-        return False
 
     def _make_box(self, size, color, mass: float) -> int:
         """A box body; ``color`` None makes it invisible (collision shape only)."""
@@ -675,27 +665,20 @@ class Workcell(DistanceQueries):
             self._streak = self._streak + 1 if self._streak_arm == me else 1
             self._streak_arm = me
             self._set_mode(me if self._streak >= MODE_SWITCH_STREAK else -1)
-        owner, grown, shadows = self._owner, self._grown, self._shadow_bodies
-        touched = set()  # (link body, link, part body, part link) within a grown body part
-        near = set()  # (link body, link, shadow) within an obstacle's shadow
+        owner, copies = self._owner, self._copies
+        touched = set()  # (link body, link, copy) within a margin's grown copy
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
                 continue
-            if shadows and (c[1] in shadows or c[2] in shadows):
-                inner, shadow = ((c[2], c[4]), c[1]) if c[1] in shadows else ((c[1], c[3]), c[2])
+            if copies and (c[1] in copies or c[2] in copies):
+                inner, copy = ((c[2], c[4]), c[1]) if c[1] in copies else ((c[1], c[3]), c[2])
                 if owner.get(inner, -3) == me:
-                    near.add((*inner, shadow))
+                    touched.add((*inner, copy))
                 continue
             oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
-            if ob == GROWN and oa == me:
-                touched.add((c[1], c[3], *grown[c[2]]))
-            elif oa == GROWN and ob == me:
-                touched.add((c[2], c[4], *grown[c[1]]))
-            elif (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
+            if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
                 return False
-        if near and self._near_obstacles(near):
-            return False
-        return not touched or not self._within_margin_of_bodies(touched, self.arm_clearance)
+        return not touched or not self._within_margins(touched)
 
     def state_valid(self, configs: dict[str, np.ndarray] | None = None, object_pose: Pose | None = None,
                     holding: dict[str, Pose] | None = None, object_moves: bool = False) -> bool:
@@ -707,7 +690,7 @@ class Workcell(DistanceQueries):
         fingers) may touch the object.  Any other contact with the object, including the
         object against obstacles, is a collision.  With ``collision.clearance``, so is an arm,
         or a held object but from a top face it is above, closer than it to an obstacle box
-        (:meth:`_near_obstacles`).  With ``collision.arm_clearance``, two arms
+        (:meth:`_within_margins`).  With ``collision.arm_clearance``, two arms
         closer than it are too (:meth:`arms_apart`), but the hands of two arms in ``holding``,
         and so are an arm or a held object that close to a robot's body; and, when
         ``object_moves`` (the holding arms carry it: a sample of a carry), the object that
@@ -725,35 +708,26 @@ class Workcell(DistanceQueries):
         self._set_mode(-1)  # static-static pairs are never computed
         self._streak = 0
         obj = self._object
-        shadows, grown = self._shadow_bodies, self._grown
+        copies = self._copies
         carried = bool(holding) and object_pose is not None
-        touched = set()  # (arm or object body, link, part body, part link) within a grown body part
-        near = set()  # (arm or object body, link, shadow) within an obstacle's shadow
+        touched = set()  # (arm or object body, link, copy) within a margin's grown copy
         for c in self._contacts():
             if c[8] >= -CONTACT_TOLERANCE:
                 continue
-            if shadows and (c[1] in shadows or c[2] in shadows):
-                # the clearance holds for the arms and a carried object, not for an object at rest
-                inner, shadow = ((c[2], c[4]), c[1]) if c[1] in shadows else ((c[1], c[3]), c[2])
-                if inner[0] != obj or holding:
-                    near.add((*inner, shadow))
-                continue
-            if grown and (c[1] in grown or c[2] in grown):
-                # the margin holds for the arms and a carried object, not for an object at rest
-                inner, part = ((c[2], c[4]), grown[c[1]]) if c[1] in grown else ((c[1], c[3]), grown[c[2]])
+            if copies and (c[1] in copies or c[2] in copies):
+                # the margins hold for the arms and a carried object, not for an object at rest
+                inner, copy = ((c[2], c[4]), c[1]) if c[1] in copies else ((c[1], c[3]), c[2])
                 if inner[0] != obj or carried:
-                    touched.add((*inner, *part))
+                    touched.add((*inner, copy))
                 continue
             if c[1] == obj and (c[2], c[4]) in allowed:
                 continue
             if c[2] == obj and (c[1], c[3]) in allowed:
                 continue
             return False
-        if near and self._near_obstacles(near):
+        if touched and self._within_margins(touched):
             return False
         if self.arm_clearance > 0.0:
-            if touched and self._within_margin_of_bodies(touched, self.arm_clearance):
-                return False
             if object_moves and carried and not self.object_apart(self.arm_clearance, holding):
                 return False
             # two arms both holding the object hand it over: their hands may come closer
@@ -763,9 +737,9 @@ class Workcell(DistanceQueries):
     def colliding_pairs(self) -> list[tuple[str, str, float]]:
         """Debug: the colliding (name, name, distance) pairs of the current state."""
         out = []
-        margins = self._grown.keys() | self._shadow_bodies.keys()  # touching one is not a collision
+        copies = self._copies  # touching one is not a collision
         for c in self._contacts():
-            if c[8] < -CONTACT_TOLERANCE and c[1] not in margins and c[2] not in margins:
+            if c[8] < -CONTACT_TOLERANCE and c[1] not in copies and c[2] not in copies:
                 out.append((self._name(c[1], c[3]), self._name(c[2], c[4]), float(c[8])))
         return out
 
