@@ -19,6 +19,7 @@ the object's pose and the holding arms at every point) and re-checks, with the w
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
@@ -101,27 +102,60 @@ def trajectory_collisions(workcell, trajectory: Trajectory, resolution: float = 
 APPROACH_RANGE = 0.1  # m: closest_approach looks this far; an arm farther from every box is clear
 
 
+@dataclass(frozen=True)
+class _Sample:
+    """One state :func:`_each_sample` visits: its time, the interval it lies in (i between
+    points i-1 and i, 0 for the first point), the trajectory point it is (else None), the arms
+    holding the object there, and whether the object moves there (in its interval; at a
+    point, in either interval next to it)."""
+
+    t: float
+    interval: int
+    point: int | None
+    held: tuple[str, ...]
+    moving: bool
+
+
 def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> None:
     """Set the workcell to the trajectory's first point and, per interval, to the samples the
-    collision check looks at; ``look(t, interval, point)`` after each (``point``: the index of
-    the trajectory point it is, else None; ``interval``: i for a sample between points i-1
-    and i, 0 for the first point).  Leaves the arms at home and the object hidden."""
+    collision check looks at, then ``look(sample)`` (a :class:`_Sample`).  The object is placed
+    where an arm holds it, hidden elsewhere: at a point where the trajectory has it, between
+    points where the hand holding it across the interval has it (that hand's grasp at the
+    interval's start, as the collision check has it).  Leaves the arms at home and the object
+    hidden."""
     wc, tr = workcell, trajectory
     cols = _arm_columns(wc)
     P = np.asarray(tr.positions, dtype=float)
+    holding = list(tr.holding) if tr.holding else [""] * len(P)
+    moves = [False] + [_object_moves(tr, i) for i in range(1, len(P))] + [False]
 
-    def visit(q: np.ndarray, t: float, interval: int, point: int | None) -> None:
-        wc.set_configs({a: q[cols[a]] for a in wc.arms})
-        look(t, interval, point)
+    def at_point(i: int, t: float) -> None:
+        wc.set_configs({a: P[i][cols[a]] for a in wc.arms})
+        held = tuple(holder_arms(holding[i]))
+        wc.set_object_pose(tr.object_pose(i) if held else None)
+        look(_Sample(t, i, i, held, moves[i] or moves[i + 1]))
 
     try:
         if len(P):
-            visit(P[0], float(tr.times[0]), 0, 0)
+            at_point(0, float(tr.times[0]))
         for i in range(1, len(P)):
             samples = interval_samples(P[i - 1], P[i], resolution)
             t0, t1 = float(tr.times[i - 1]), float(tr.times[i])
-            for s, q in enumerate(samples, 1):  # the last sample is point i itself
-                visit(q, t0 + (t1 - t0) * s / len(samples), i, i if s == len(samples) else None)
+            carrier = [a for a in holder_arms(holding[i - 1]) if a in holder_arms(holding[i])]
+            start = tr.object_pose(i - 1)
+            grasp = start.inverse() * wc.fk(carrier[0], P[i - 1][cols[carrier[0]]]) if carrier else None
+            for s, q in enumerate(samples, 1):
+                t = t0 + (t1 - t0) * s / len(samples)
+                if s == len(samples):  # the last sample is point i itself
+                    at_point(i, t)
+                    continue
+                configs = {a: q[cols[a]] for a in wc.arms}
+                wc.set_configs(configs)
+                pose = None
+                if carrier:
+                    pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasp) if moves[i] else start
+                wc.set_object_pose(pose)
+                look(_Sample(t, i, None, tuple(carrier), bool(carrier) and moves[i]))
     finally:
         wc.set_configs({a: wc.home(a) for a in wc.arms})
         wc.set_object_pose(None)
@@ -129,27 +163,18 @@ def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> N
 
 def _closest_over(workcell, trajectory: Trajectory, resolution: float, measure
                   ) -> tuple[float, str, str, float] | None:
-    """The least of ``measure(interval, point)`` (a (distance m, name, name) or None) over the
-    samples :func:`_each_sample` visits, with the time of its sample appended."""
+    """The least of ``measure(sample)`` (a (distance m, name, name) or None) over the samples
+    :func:`_each_sample` visits, with the time of its sample appended."""
     best = None
 
-    def look(t: float, interval: int, point: int | None) -> None:
+    def look(sample: _Sample) -> None:
         nonlocal best
-        found = measure(interval, point)
+        found = measure(sample)
         if found is not None and (best is None or found[0] < best[0]):
-            best = (*found, t)
+            best = (*found, sample.t)
 
     _each_sample(workcell, trajectory, resolution, look)
     return best
-
-
-def _place_carried(workcell, trajectory: Trajectory, point: int | None) -> bool:
-    """Put the object where the trajectory has it at ``point`` if an arm holds it there, else
-    hide it; whether it is carried there (between points it is not looked at)."""
-    tr = trajectory
-    carried = point is not None and bool(tr.holding) and bool(tr.holding[point])
-    workcell.set_object_pose(tr.object_pose(point) if carried else None)
-    return carried
 
 
 def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
@@ -157,12 +182,12 @@ def closest_approach(workcell, trajectory: Trajectory, resolution: float = RESOL
     """How close the arms and the carried object come to the cell's obstacle boxes (the boxes
     themselves): the least exact distance, as (distance m, link or ``object``, obstacle, time
     s); None when nothing comes within ``within`` m.  The arms at the trajectory's first point
-    and, per interval, at the samples the collision check looks at; the object at the points
+    and, per interval, at the samples the collision check looks at; the object at those samples
     where an arm holds it, not against a top face it is above (where it is picked or placed, as
     ``collision.clearance`` has it).  What a real cell's margin is judged by (``gmam check``)."""
-    wc, tr = workcell, trajectory
-    return _closest_over(wc, tr, resolution, lambda interval, point: wc.closest_obstacle(
-        within, carried=_place_carried(wc, tr, point)))
+    wc = workcell
+    return _closest_over(wc, trajectory, resolution,
+                         lambda sample: wc.closest_obstacle(within, carried=bool(sample.held)))
 
 
 def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = RESOLUTION,
@@ -172,26 +197,24 @@ def closest_arm_approach(workcell, trajectory: Trajectory, resolution: float = R
     hold it (what ``collision.arm_clearance`` keeps): the least exact distance between links
     of two different arms (``arms``), or between the object and such a link (``carried``), as
     (distance m, link or ``object``, link, time s), at the samples :func:`closest_approach`
-    looks at (the object at the points of a carry, where it moves to or from); None when
+    looks at (the object at those of a carry, and at the points it moves to or from); None when
     nothing comes within ``within`` m.  The hands of two arms that both hold the object at
     either end of an interval (a handoff) are not counted against each other there: they hold
     it together.  An object standing still is not measured: an arm approaches it to grasp it."""
     wc, tr = workcell, trajectory
-    last = len(tr.times) - 1
 
-    def measure(interval: int, point: int | None):
+    def measure(sample: _Sample):
         found = None
         if arms:
             handing: set[str] = set()
             if tr.holding:
-                ends = (interval,) if interval == 0 else (interval - 1, interval)
-                holders = [set(holder_arms(tr.holding[k])) for k in ends]
+                i = sample.interval
+                holders = [set(holder_arms(tr.holding[k])) for k in ((i,) if i == 0 else (i - 1, i))]
                 if any(len(h) > 1 for h in holders):
                     handing = set().union(*holders)
             found = wc.closest_between_arms(within, handing)
-        if carried and point is not None and _place_carried(wc, tr, point) and \
-                ((point > 0 and _object_moves(tr, point)) or (point < last and _object_moves(tr, point + 1))):
-            near = wc.closest_object_to_arms(within, holder_arms(tr.holding[point]))
+        if carried and sample.held and sample.moving:
+            near = wc.closest_object_to_arms(within, list(sample.held))
             if near is not None and (found is None or near[0] < found[0]):
                 found = near
         return found
@@ -207,9 +230,9 @@ def closest_body_approach(workcell, trajectory: Trajectory, resolution: float = 
     :func:`closest_approach` looks at (the object where an arm holds it); None when nothing
     comes within ``within`` m.  Pairs the robot's SRDF never checks (a shoulder mounted inside
     the torso) do not count."""
-    wc, tr = workcell, trajectory
-    return _closest_over(wc, tr, resolution, lambda interval, point: wc.closest_to_bodies(
-        within, carried=_place_carried(wc, tr, point)))
+    wc = workcell
+    return _closest_over(wc, trajectory, resolution,
+                         lambda sample: wc.closest_to_bodies(within, carried=bool(sample.held)))
 
 
 def _arm_columns(workcell) -> dict[str, slice]:

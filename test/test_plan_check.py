@@ -148,17 +148,52 @@ def test_closest_approach_counts_the_carried_object_but_not_above_the_face_it_re
     held = [i for i, h in enumerate(tr.holding) if h]
     wall = cell.obstacle("shelf_side_near")
     beside = [wall.position[0] + wall.size[0] / 2 + 0.005 + 0.02, 1.1, 0.9, 0.0, 0.0, 0.0, 1.0]
-    tr.object_poses[held[len(held) // 2]] = beside  # 5 mm from the wall, boards far above and below
+    # the last point the object is held at, just before the release (between it and the next
+    # point the object is not held; the samples before it have the object in the hand)
+    tr.object_poses[held[-1]] = beside  # 5 mm from the wall, boards far above and below
     d, what, box, t = closest_approach(wc, tr)
     assert what == "object" and box == "obstacle/shelf_side_near" and d == pytest.approx(0.005, abs=1e-4)
-    assert t == pytest.approx(tr.times[held[len(held) // 2]])
+    assert t == pytest.approx(tr.times[held[-1]])
     # the same pose with nobody holding it is where the object rests: not the arms' business
-    tr.holding[held[len(held) // 2]] = ""
+    tr.holding[held[-1]] = ""
     assert closest_approach(wc, tr)[1] != "object"
     # 2 mm above a board, held at its grasp: the top face it is above does not count
     board = cell.obstacle("shelf_low")
     tr.object_poses[held[0]] = [0.5, 1.1, board.top + 0.072, 0.0, 0.0, 0.0, 1.0]
     assert closest_approach(wc, tr)[1] != "object"
+
+
+def _first_carry_as_one_interval(tr):
+    """The trajectory's first carry (the points from where the object starts moving to where it
+    stops) as one interval: its two end points, joined by a straight joint-space line."""
+    moving = [i for i in range(1, len(tr.times)) if tr.object_pose(i - 1).distance(tr.object_pose(i)) > 1e-9]
+    a = b = moving[0] - 1
+    while b + 1 in moving:
+        b += 1
+    out = copy.deepcopy(tr)
+    out.times, out.positions, out.object_poses = tr.times[[a, b]], tr.positions[[a, b]], tr.object_poses[[a, b]]
+    out.holding = [tr.holding[a], tr.holding[b]]
+    out.velocities = out.accelerations = None
+    return out, (a, b)
+
+
+def test_the_carried_object_is_measured_between_the_points_where_its_hand_has_it(planned):
+    """Joined by one straight joint-space line, the plan's first carry takes the object through
+    a shelf board: found between the two points (where the holding hand has the object), though
+    at the points themselves nothing comes near that close."""
+    cell, wc, plan, _, _ = planned
+    tr, ends = _first_carry_as_one_interval(plan.trajectory)
+    at_points = []
+    for i in range(2):
+        _at_point(wc, tr, i)
+        wc.set_object_pose(tr.object_pose(i))
+        at_points.append(wc.closest_obstacle(1.0, carried=True)[0])
+    d, what, box, t = closest_approach(wc, tr, within=1.0)
+    assert what == "object" and box.startswith("obstacle/") and d < 0.0 < min(at_points)
+    assert tr.times[0] < t < tr.times[1]
+    assert plan.trajectory.holding[ends[0]] == plan.trajectory.holding[ends[1]] != ""
+    wc.set_object_pose(None)
+    wc.set_configs({a: wc.home(a) for a in wc.arms})
 
 
 def test_gmam_check_prints_the_closest_approach_and_fails_below_min_clearance(tmp_path, planned, capsys):
@@ -236,9 +271,10 @@ def test_closest_arm_approach_looks_between_the_points_and_excuses_only_a_handof
 
 
 def test_closest_arm_approach_measures_a_carried_object_against_the_arms_not_holding_it(planned):
-    """The object counts at the points of a carry (where it moves to or from) against every
-    link of an arm that does not hold it there, every link measured; standing still (held for
-    the handoff, or resting) it does not count: a hand approaches it to grasp it."""
+    """The object counts at the samples of a carry (and the points it moves to or from)
+    against every link of an arm that does not hold it there, every link measured; standing
+    still (held for the handoff, or resting) it does not count: a hand approaches it to grasp
+    it."""
     cell, wc, plan, _, _ = planned
     tr = plan.trajectory
     last = len(tr.times) - 1
@@ -257,7 +293,7 @@ def test_closest_arm_approach_measures_a_carried_object_against_the_arms_not_hol
     found = [d for d in map(brute, carry) if d is not None]
     got = closest_arm_approach(wc, tr, arms=False)
     if found:
-        assert got is not None and got[0] == pytest.approx(min(found), abs=1e-9) and got[1] == "object"
+        assert got is not None and got[0] <= min(found) + 1e-9 and got[1] == "object"  # between them too
     else:
         assert got is None
     # the receiving hand at the handoff is right at the object it is about to hold: not counted
