@@ -28,7 +28,8 @@ from .search_types import (CARTESIAN_STEP, EXTRACT_DISTANCE, GOAL_POSE, LIFT_HEI
                            MAX_CARTESIAN_JUMP, RETREAT_DISTANCE, START, START_POSE, Candidate, Node, Transition,
                            _exact, _pkey, _qkey)
 from .timing import MotionSegment, path_duration
-from .workcell import IK_LINE_DAMPING, van_der_corput_order
+from .kinematics import IK_LINE_DAMPING
+from .workcell import van_der_corput_order
 
 
 # what each reason of a failed single-arm motion (``FindPath.fail_reasons``) means

@@ -28,7 +28,7 @@ from .artifacts import ArmGrasp, Grasp, Handoff, StablePose
 from .cell import ArmSet, Cell, SigEdge, format_arm_set
 from .geometry import Pose, matrix_to_quat, quat_to_matrix, yaw_quat
 from .params import ParameterError
-from .workcell import IK_LINE_DAMPING
+from .kinematics import IK_LINE_DAMPING
 
 log = logging.getLogger(__name__)
 

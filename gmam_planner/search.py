@@ -195,10 +195,9 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
         return _overlapped_plan(expander, counts, segments, lead_count, transitions, statistics, timing)
     if timing.is_paper_model:
         trajectory = time_segments(expander.wc, segments)
-        # the paper's path quality, which the search's costs add up to
-        statistics.path_duration = trajectory.duration
+        statistics.path_duration = _path_duration(expander, trajectory, segments, timing)
     else:
-        statistics.path_duration = paper_duration(segments, expander.vmax_all)
+        statistics.path_duration = _path_duration(expander, None, segments, timing)
         # the stages take the trajectory's own times; their costs stay the search's
         ends: list[float] = []
         trajectory = time_segments(expander.wc, segments, timing=timing, segment_ends=ends)
@@ -209,6 +208,13 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
             stage.start_time, stage.end_time = start, end
             start = end
     return Plan(transitions, trajectory, statistics)
+
+
+def _path_duration(ex: Expander, trajectory, segments: list, timing) -> float:
+    """A plan's ``path_duration``: the paper's path quality, which the search's costs add up
+    to, whatever timing the trajectory has (the trajectory's own duration in the paper's
+    timing, else the paper's timing of the same segments)."""
+    return trajectory.duration if timing.is_paper_model else paper_duration(segments, ex.vmax_all)
 
 
 def _overlapped_plan(ex: Expander, counts: list[int], segments: list, lead: int, transitions: list[ModeTransition],
@@ -222,8 +228,7 @@ def _overlapped_plan(ex: Expander, counts: list[int], segments: list, lead: int,
     ends: list[float] = []
     times: list[np.ndarray] = []
     trajectory = time_segments(ex.wc, joined.segments, timing=timing, segment_ends=ends, point_times=times)
-    statistics.path_duration = trajectory.duration if timing.is_paper_model else paper_duration(joined.segments,
-                                                                                                ex.vmax_all)
+    statistics.path_duration = _path_duration(ex, trajectory, joined.segments, timing)
 
     def at(i: int, first: bool) -> float:
         a, lo, b, hi = joined.spans[i]
