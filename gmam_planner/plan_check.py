@@ -127,7 +127,8 @@ def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> N
     cols = _arm_columns(wc)
     P = np.asarray(tr.positions, dtype=float)
     holding = list(tr.holding) if tr.holding else [""] * len(P)
-    moves = [False] + [_object_moves(tr, i) for i in range(1, len(P))] + [False]
+    # whether the object moves into point i (only a held object can: none is placed otherwise)
+    moves = [False] + [bool(tr.holding) and _object_moves(tr, i) for i in range(1, len(P))] + [False]
 
     def at_point(i: int, t: float) -> None:
         wc.set_configs({a: P[i][cols[a]] for a in wc.arms})
