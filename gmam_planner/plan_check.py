@@ -142,9 +142,10 @@ def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> N
         for i in range(1, len(P)):
             samples = interval_samples(P[i - 1], P[i], resolution)
             t0, t1 = float(tr.times[i - 1]), float(tr.times[i])
-            carrier = [a for a in holder_arms(holding[i - 1]) if a in holder_arms(holding[i])]
+            carrier = _carriers(holding, i)
             start = tr.object_pose(i - 1)
-            grasp = start.inverse() * wc.fk(carrier[0], P[i - 1][cols[carrier[0]]]) if carrier else None
+            moving = bool(carrier) and moves[i]
+            grasp = start.inverse() * wc.fk(carrier[0], P[i - 1][cols[carrier[0]]]) if moving else None
             for s, q in enumerate(samples, 1):
                 t = t0 + (t1 - t0) * s / len(samples)
                 if s == len(samples):  # the last sample is point i itself
@@ -154,9 +155,9 @@ def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> N
                 wc.set_configs(configs)
                 pose = None
                 if carrier:
-                    pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasp) if moves[i] else start
+                    pose = wc.object_pose_from_grasp(carrier[0], configs[carrier[0]], grasp) if moving else start
                 wc.set_object_pose(pose)
-                look(_Sample(t, i, None, tuple(carrier), bool(carrier) and moves[i]))
+                look(_Sample(t, i, None, tuple(carrier), moving))
     finally:
         wc.set_configs({a: wc.home(a) for a in wc.arms})
         wc.set_object_pose(None)
@@ -287,7 +288,7 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
             carried = _object_moves(tr, i)
             holders = before if before == after else sorted(set(before) | set(after))
             grasps = {a: pa.inverse() * wc.fk(a, qa[cols[a]]) for a in holders}
-            carrier = [a for a in before if a in after]
+            carrier = _carriers(tr.holding, i)
             if carried and not carrier:
                 return [f"the object moves between points {i - 1} and {i} with no arm holding it throughout"]
             for q in interval_samples(qa, qb, resolution):
@@ -305,6 +306,13 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
     finally:
         wc.set_configs({a: wc.home(a) for a in arms})
     return []
+
+
+def _carriers(holding, i: int) -> list[str]:
+    """The arms holding the object across the interval between points i-1 and i (at both
+    ends): the ones that can carry it there."""
+    after = holder_arms(holding[i])
+    return [a for a in holder_arms(holding[i - 1]) if a in after]
 
 
 def _object_moves(tr: Trajectory, i: int) -> bool:

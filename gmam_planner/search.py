@@ -195,9 +195,7 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
         return _overlapped_plan(expander, counts, segments, lead_count, transitions, statistics, timing)
     if timing.is_paper_model:
         trajectory = time_segments(expander.wc, segments)
-        statistics.path_duration = _path_duration(expander, trajectory, segments, timing)
     else:
-        statistics.path_duration = _path_duration(expander, None, segments, timing)
         # the stages take the trajectory's own times; their costs stay the search's
         ends: list[float] = []
         trajectory = time_segments(expander.wc, segments, timing=timing, segment_ends=ends)
@@ -207,6 +205,7 @@ def build_plan(expander: Expander, steps: list, statistics: PlanStatistics) -> P
             end = ends[i - 1] if i else 0.0
             stage.start_time, stage.end_time = start, end
             start = end
+    statistics.path_duration = _path_duration(expander, trajectory, segments, timing)
     return Plan(transitions, trajectory, statistics)
 
 
