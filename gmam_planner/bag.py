@@ -57,6 +57,7 @@ import json
 import os
 import re
 import shutil
+import struct
 import tempfile
 import time
 from pathlib import Path
@@ -64,6 +65,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .cell import ROBOT_NAME
 from .geometry import Pose
 from .plan import (ModeTransition, Plan, PlanStatistics, Trajectory, duration_seconds, point_rows,
                    statistics_fields, statistics_from)
@@ -87,12 +89,22 @@ TOPIC_TF = "/tf"
 TOPIC_ROBOT_DESCRIPTION = "/robot_description"
 
 _NAME_OK = re.compile(r"[^A-Za-z0-9._-]")
-_ROBOT_OK = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _MAX_NAME = 128
 
 
 class BagError(RuntimeError):
     pass
+
+
+# What a damaged bag raises inside rosbags and the deserializers (a flipped length field
+# overflows, a flipped name fails to decode or to look up), next to the readers' own errors
+DAMAGE_ERRORS = (OverflowError, MemoryError, UnicodeDecodeError, KeyError, IndexError, ValueError,
+                 struct.error, EOFError, OSError)
+
+
+def damaged(path: Path, exc: BaseException) -> BagError:
+    """The error for a bag that cannot be read: which bag, and what the reader met."""
+    return BagError(f"{path}: damaged or unreadable bag ({type(exc).__name__}: {exc})")
 
 
 # ---- names and directories -----------------------------------------------------------------
@@ -392,6 +404,8 @@ def _messages(request, plan: Plan, robot_descriptions: Mapping[str, str], rate: 
                        f"{len(names)} joints")
     if len(traj.times) == 0:
         raise BagError("empty trajectory")
+    if not np.all(np.isfinite(positions)) or not np.all(np.isfinite(np.asarray(traj.times, dtype=float))):
+        raise BagError("trajectory positions or times are not all finite")
     if np.any(np.diff(np.asarray(traj.times, dtype=float)) < 0):
         raise BagError("trajectory times are not non-decreasing")
     object_poses = np.asarray(traj.object_poses, dtype=float).reshape(-1, 7)
@@ -399,7 +413,7 @@ def _messages(request, plan: Plan, robot_descriptions: Mapping[str, str], rate: 
         raise BagError(f"{len(object_poses)} object poses for {len(traj.times)} trajectory points")
     robots = robots_of(names)
     for r in list(robots) + list(robot_descriptions):
-        if not _ROBOT_OK.match(r):
+        if not ROBOT_NAME.match(r):
             raise BagError(f"robot name {r!r} is not a valid ROS name token")
 
     t0 = BASE_TIME_NS
@@ -556,6 +570,8 @@ def read_messages(path: Path, topics=None):
                 yield conn.topic, ns, conn.msgtype, reader.deserialize(raw, conn.msgtype)
     except (AnyReaderError, ReaderError) as exc:  # missing or damaged files: say which bag
         raise BagError(f"{path}: {exc}") from exc
+    except DAMAGE_ERRORS as exc:
+        raise damaged(path, exc) from exc
 
 
 def read_plan_bag(path: Path) -> tuple[dict, Plan]:
@@ -597,10 +613,21 @@ def read_plan_bag(path: Path) -> tuple[dict, Plan]:
     n = len(trajectory.points)
     times = np.array([duration_seconds(p.time_from_start) for p in trajectory.points], dtype=float)
     joints = len(trajectory.joint_names)
+    short = [i for i, p in enumerate(trajectory.points) if len(p.positions) != joints]
+    if short:
+        raise BagError(f"{path}: trajectory point {short[0]} has {len(trajectory.points[short[0]].positions)} "
+                       f"positions for {joints} joints")
     positions = np.array([p.positions for p in trajectory.points], dtype=float).reshape(n, joints)
     if object_poses is None or len(object_poses) != n:
         object_poses = np.full((n, 7), np.nan)
-    holding = _unrle(json.loads(read_custom_data(path).get("gmam.holding", "[]")))
+    try:
+        holding = _unrle(json.loads(read_custom_data(path).get("gmam.holding", "[]")))
+    except (ValueError, TypeError) as exc:
+        raise BagError(f"{path}: metadata.yaml's custom_data 'gmam.holding' is not the run-length list "
+                       f"this bag writer stores ({exc})") from exc
+    if holding and len(holding) != n:  # none in a bag from before the labels
+        raise BagError(f"{path}: metadata.yaml's custom_data 'gmam.holding' has {len(holding)} entries "
+                       f"for {n} trajectory points")
     traj = Trajectory(list(trajectory.joint_names), times, positions, object_poses.reshape(n, 7), holding,
                       point_rows([p.velocities for p in trajectory.points], joints),
                       point_rows([p.accelerations for p in trajectory.points], joints))

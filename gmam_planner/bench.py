@@ -125,6 +125,9 @@ def validate(config: BenchConfig):
         raise
     if config.check_resolution is None:
         config.check_resolution = cell.planner.check_resolution
+    if not config.via_service:  # the workers load (or save) the artifacts and the warm cache there
+        from .preprocess import check_cache_dir
+        check_cache_dir("--cache-dir" if config.cache_dir else "preprocessing.cache_dir", cell, config.cache_dir)
     writable_dir("--out", out)  # last, so a bad argument leaves no directory behind
     return cell
 

@@ -3,12 +3,11 @@ numbers beside ours, and the plots (search time, path duration, success over the
 path time by transition kind), from a results document of :func:`gmam_planner.bench.run_bench`."""
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
 from .cell import CHECK_RESOLUTION
+from .outputs import replace_atomically
 from .path_profile import profile_markdown
 
 METHOD_LABELS = {"gmam": "G_MAM search", "random_mmp": "Random-MMP",
@@ -190,15 +189,8 @@ def write_plots(doc: dict, out: Path) -> list[Path]:
 
     def save(fig, name: str) -> None:
         path = out / name
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".png", dir=out)
-        os.close(fd)
         try:
-            fig.savefig(tmp, dpi=110, bbox_inches="tight")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+            replace_atomically(path, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
         finally:
             plt.close(fig)
         written.append(path)

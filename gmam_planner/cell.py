@@ -8,6 +8,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -213,12 +214,20 @@ def parse_arms(params: Params) -> tuple[tuple[str, ...], int]:
 
 # ---- geometry ------------------------------------------------------------------------------
 
+# A robot's name prefixes its joints and frames and names its /robot_description topic and
+# bag connection, so it must be one ROS name token.
+ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
 def _parse_robots(params: Params) -> tuple[Robot, ...]:
     names = get_str_list(params, "robots", default=None)
     if not names:
         return ()
     robots = []
     for name in names:
+        if not ROBOT_NAME.match(name):
+            raise ParameterError("robots", names, f"robot name '{name}' must be a ROS name token: a letter, "
+                                                  "then letters, digits or '_'")
         model = get_str(params, f"robot.{name}.model", default="baxter", choices=ROBOT_MODELS)
         base = get_vector(params, f"robot.{name}.base", length=4)
         robots.append(Robot(name, model, tuple(base)))  # type: ignore[arg-type]
@@ -249,12 +258,15 @@ def _parse_obstacles(params: Params) -> tuple[Box, ...]:
     names = get_str_list(params, "obstacles", default=[""], allow_empty_marker=True) or []
     boxes = []
     for name in names:
+        color = get_vector(params, f"obstacle.{name}.color", length=4, default=[0.6, 0.6, 0.6, 1.0])
+        if not all(0.0 <= c <= 1.0 for c in color):
+            raise ParameterError(f"obstacle.{name}.color", color, "RGBA values must be in [0, 1]")
         boxes.append(Box(
             name,
             tuple(get_vector(params, f"obstacle.{name}.size", length=3, positive=True)),  # type: ignore[arg-type]
             tuple(get_vector(params, f"obstacle.{name}.position", length=3)),  # type: ignore[arg-type]
             get_float(params, f"obstacle.{name}.yaw", default=0.0),
-            tuple(get_vector(params, f"obstacle.{name}.color", length=4, default=[0.6, 0.6, 0.6, 1.0])),  # type: ignore[arg-type]
+            tuple(color),  # type: ignore[arg-type]
         ))
     if len({b.name for b in boxes}) != len(boxes):
         raise ParameterError("obstacles", names, "obstacle names must be unique")

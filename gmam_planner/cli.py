@@ -47,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(modules[args.command].run(args) or 0)
     except ParameterError as exc:
+        if exc.name == "params":  # the file itself: unreadable, not YAML, no ros__parameters
+            exc = ParameterError("--params", exc.value, exc.reason)
         print(f"gmam {args.command}: {exc}", file=sys.stderr)
         return 2
     except Terminated:
@@ -61,6 +63,9 @@ class Terminated(KeyboardInterrupt):
 
 
 def _terminate(signum, frame) -> None:
+    # once: `timeout` signals the command and then its process group, and a second
+    # Terminated raised inside the clean-up of the first would end it with a traceback
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise Terminated()
 
 

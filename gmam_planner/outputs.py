@@ -7,9 +7,11 @@ and removed there.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
+from typing import Callable
 
 from .params import ParameterError
 
@@ -38,10 +40,13 @@ def writable_dir(name: str, path) -> Path:
     return directory
 
 
-def writable_file(name: str, path) -> Path:
+def writable_file(name: str, path, suffixes: tuple[str, ...] = ()) -> Path:
     """``path`` as a file that can be written (its directory created if needed; an existing
-    file is replaced later); ParameterError naming ``name`` otherwise."""
+    file is replaced later), ending in one of ``suffixes`` when given; ParameterError naming
+    ``name`` otherwise."""
     file = Path(path)
+    if suffixes and file.suffix.lower() not in suffixes:
+        raise ParameterError(name, str(path), f"must name a {' or '.join(suffixes)} file")
     if file.is_dir():
         raise ParameterError(name, str(path), "is a directory, not a file")
     _probe(name, path, file.parent)
@@ -50,4 +55,21 @@ def writable_file(name: str, path) -> Path:
     return file
 
 
-__all__ = ["writable_dir", "writable_file"]
+def replace_atomically(path, write: Callable[[Path], None]) -> Path:
+    """Make ``path`` by ``write(tmp)`` on a temporary file beside it (of the same suffix, so
+    writers that go by it choose the same format), then ``os.replace``: an interrupted write
+    leaves the previous file, or none, never a part of one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+__all__ = ["replace_atomically", "writable_dir", "writable_file"]

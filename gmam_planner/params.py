@@ -8,6 +8,7 @@ same dictionary.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -35,39 +36,78 @@ def _flatten(prefix: str, node: Any, out: Params) -> None:
     if isinstance(node, Mapping):
         for key, value in node.items():
             _flatten(f"{prefix}.{key}" if prefix else str(key), value, out)
+    elif node is None:
+        # rcl refuses a parameter without a value; reading it as "unset" here would let the
+        # CLI accept a file the nodes reject (``sig_s: ~`` as the complete graph)
+        raise ParameterError(prefix, None, "has no value (a YAML null is no ROS 2 parameter); "
+                                           "give a value or leave the parameter out")
     else:
         out[prefix] = node
 
 
-def load_params_file(path: str | Path, node_name: str | None = None) -> Params:
+class _CellLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading scalars and maps as rcl's parameter parser does."""
+
+
+# rcl reads a number with an exponent but no dot (2e-3, 1E5) as a double, YAML 1.1 as a string
+_CellLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9]+(?:\.[0-9]*)?[eE][-+]?[0-9]+$"), list("-+0123456789"))
+
+
+def _construct_map(loader: _CellLoader, node: yaml.MappingNode) -> dict:
+    """A map whose keys are unique: PyYAML keeps the last of repeated keys, rcl merges two
+    maps of one name, so the CLI and the nodes would read different cells."""
+    loader.flatten_mapping(node)
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key '{key}' appears twice in one map (lines {seen[key]} and "
+                            f"{key_node.start_mark.line + 1}); write it once", key_node.start_mark)
+        seen[key] = key_node.start_mark.line + 1
+    return loader.construct_mapping(node, deep=True)
+
+
+_CellLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_map)
+
+# The one section a cell file has: every node and the CLI read it, so all see one cell.
+_SECTIONS = ("/**", "**")
+
+
+def load_params_file(path: str | Path) -> Params:
     """Read a ROS 2 parameters file into a flat ``{dotted_name: value}`` dict.
 
-    Sections apply as in rcl: ``/**`` first, then ``/<node_name>`` or ``<node_name>``.
+    A cell lives in the ``/**`` section.  A section for one node (``/planner_node``) is refused:
+    that node would plan in another cell than the others and the CLI read.
     """
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.load(path.read_text(), Loader=_CellLoader)  # noqa: S506 - a SafeLoader subclass
     except OSError as exc:
         raise ParameterError("params", str(path), f"cannot read file: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise ParameterError("params", str(path), f"not a UTF-8 text file (byte {exc.start})") from exc
     except yaml.YAMLError as exc:
         raise ParameterError("params", str(path), f"not valid YAML: {exc}") from exc
-    if not isinstance(doc, Mapping) or not doc:
+    if not isinstance(doc, Mapping) or not any(section in doc for section in _SECTIONS):
         raise ParameterError("params", str(path), "expected a ROS 2 parameters file ('/**: ros__parameters: ...')")
-    sections = ["/**", "**"]
-    if node_name:
-        sections += [f"/{node_name}", node_name]
+    others = [str(section) for section in doc if section not in _SECTIONS]
+    if others:
+        raise ParameterError("params", str(path), f"section '{others[0]}': a cell file gives its parameters under "
+                                                  "'/**' only, so that the three nodes and the CLI read one cell")
     out: Params = {}
-    found = False
-    for section in sections:
-        body = doc.get(section)
-        if body is None:
+    for section in _SECTIONS:
+        if section not in doc:
             continue
+        body = doc[section]
         if not isinstance(body, Mapping) or "ros__parameters" not in body:
             raise ParameterError("params", str(path), f"section '{section}' has no 'ros__parameters' map")
-        _flatten("", body["ros__parameters"] or {}, out)
-        found = True
-    if not found:
-        raise ParameterError("params", str(path), "no '/**' section with 'ros__parameters'")
+        parameters = body["ros__parameters"]
+        if parameters is not None and not isinstance(parameters, Mapping):
+            raise ParameterError("params", str(path), f"section '{section}': 'ros__parameters' must be a map of "
+                                                      f"parameters, got {type(parameters).__name__}")
+        _flatten("", parameters or {}, out)
     return out
 
 

@@ -59,6 +59,10 @@ def check_trajectory(workcell, trajectory: Trajectory, start_configs: Mapping[st
     if list(tr.joint_names) != names:
         return [f"its joints are not the cell's: {mismatch(list(tr.joint_names), names)}"]
     P = np.asarray(tr.positions, dtype=float)
+    times = np.asarray(tr.times, dtype=float)
+    if not np.all(np.isfinite(P)) or not np.all(np.isfinite(times)):  # nothing else can be measured
+        bad = int(np.argmax(~np.all(np.isfinite(P), axis=1) | ~np.isfinite(times)))
+        return [f"a non-finite joint position or time at point {bad}"]
     if len(P) > 1 and np.max(np.abs(np.diff(P, axis=0))) > MAX_STEP + 1e-9:
         problems.append(f"a step of {np.max(np.abs(np.diff(P, axis=0))):.3f} rad between points "
                         f"(at most {MAX_STEP})")

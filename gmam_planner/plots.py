@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from .automaton import STABLE, Automaton, closed_form_counts, mode_count  # noqa: E402
+from .outputs import replace_atomically  # noqa: E402
 
 _EDGE_STYLE = {
     "move": dict(color="tab:blue", style="dashed"),
@@ -62,7 +63,7 @@ def plot_automaton(automaton: Automaton, path: str | Path) -> None:
     ax.set_aspect("equal")
     ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    replace_atomically(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
 
 
@@ -93,6 +94,6 @@ def plot_fig7(path: str | Path, max_n: int = 7) -> dict:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    replace_atomically(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
     return counts

@@ -199,13 +199,28 @@ def build_roadmaps(cell: Cell, artifacts: Artifacts, jobs: int, bars: _Bars, wc=
 
 # ---- pipeline ------------------------------------------------------------------------------
 
+def cache_root(cell: Cell, cache_dir: str | Path | None = None) -> Path:
+    """The artifact cache's directory: ``cache_dir``, else the cell's ``preprocessing.cache_dir``."""
+    return expand_path(str(cache_dir)) if cache_dir is not None else expand_path(cell.preprocessing.cache_dir)
+
+
+def check_cache_dir(name: str, cell: Cell, cache_dir: str | Path | None = None) -> None:
+    """Refuse, before minutes of work, a cache directory that cannot keep what preprocessing
+    would compute (ParameterError naming ``name``); a read-only one that already holds the
+    cell's artifacts is fine."""
+    from .outputs import writable_dir
+    root = cache_root(cell, cache_dir)
+    if not ArtifactCache(root).manifest_path(cache_key(cell)).is_file():
+        writable_dir(name, root)
+
+
 def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool = True,
                jobs: int | None = None, log: Callable[[str], None] | None = None,
                use_cache: bool = True) -> tuple[Artifacts, Report]:
     """Compute (or load from the cache) the artifacts of ``cell``; returns them and a Report."""
     say = log or logger.info
     t_start = time.monotonic()
-    root = expand_path(str(cache_dir)) if cache_dir is not None else expand_path(cell.preprocessing.cache_dir)
+    root = cache_root(cell, cache_dir)
     cache = ArtifactCache(root)
     key = cache_key(cell)
     jobs = jobs if jobs is not None else cell.preprocessing.jobs
@@ -276,6 +291,7 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
             cache.save(key, artifacts)
         except OSError as exc:
             logger.warning("could not write the artifact cache %s: %s", root, exc)
+            report.cache_path = f"not saved: {exc.strerror or exc}"
     times["save"] = time.monotonic() - t
     times["total"] = time.monotonic() - t_start
     _describe(report, cell, artifacts)
@@ -284,4 +300,4 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
     return artifacts, report
 
 
-__all__ = ["Report", "build_roadmaps", "preprocess", "roadmap_seeds"]
+__all__ = ["Report", "build_roadmaps", "cache_root", "check_cache_dir", "preprocess", "roadmap_seeds"]

@@ -14,6 +14,7 @@ import sys
 import numpy as np
 
 from .cell import Cell
+from .params import ParameterError
 from .geometry import Pose
 from .primitives import make_context, sample_surface_pose, solve_grasps
 
@@ -32,7 +33,7 @@ def graspable(ctx, pose: Pose, rng: np.random.Generator) -> bool:
     return False
 
 
-def _sample(ctx, surfaces, rng: np.random.Generator) -> Pose:
+def _sample(ctx, surfaces, rng: np.random.Generator, which: str) -> Pose:
     cell, wc = ctx.cell, ctx.wc
     for _ in range(MAX_TRIES_PER_POSE):
         box = cell.obstacle(surfaces[int(rng.integers(len(surfaces)))])
@@ -43,8 +44,8 @@ def _sample(ctx, surfaces, rng: np.random.Generator) -> Pose:
             continue
         if graspable(ctx, pose, rng):
             return pose
-    raise RuntimeError(f"no graspable stable pose found on {', '.join(surfaces)} "
-                       f"after {MAX_TRIES_PER_POSE} samples")
+    raise ParameterError(f"surfaces.{which}", list(surfaces), f"no stable pose that {cell.k} arm(s) can grasp "
+                                                             f"found on these surfaces in {MAX_TRIES_PER_POSE} samples")
 
 
 def random_queries(cell: Cell, workcell, count: int, seed: int,
@@ -59,8 +60,8 @@ def random_queries(cell: Cell, workcell, count: int, seed: int,
         with tqdm(total=int(count), desc="queries", unit="query", disable=not progress,
                   dynamic_ncols=True, file=sys.stderr) as bar:
             for _ in range(int(count)):
-                start = _sample(ctx, list(cell.start_surfaces), rng)
-                goal = _sample(ctx, list(cell.goal_surfaces), rng)
+                start = _sample(ctx, list(cell.start_surfaces), rng, "start")
+                goal = _sample(ctx, list(cell.goal_surfaces), rng, "goal")
                 out.append((start, goal))
                 bar.update()
     finally:

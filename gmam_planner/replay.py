@@ -25,6 +25,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import shutil
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -33,6 +36,7 @@ from typing import Iterable
 import numpy as np
 
 from . import bag as _bag
+from .outputs import replace_atomically
 
 OBJECT_POSE_TOPIC = "/gmam/object_pose"
 
@@ -216,6 +220,8 @@ def replay_bag(path: Path, node=None, rate: float = 1.0, *, restamp: bool = True
                 time.sleep(linger)
     except ReaderError as exc:  # missing or damaged files: say which bag
         raise _bag.BagError(f"{path}: {exc}") from exc
+    except _bag.DAMAGE_ERRORS as exc:
+        raise _bag.damaged(path, exc) from exc
     finally:
         if own_context is not None:
             import rclpy
@@ -306,15 +312,29 @@ def render_bag(path: Path, out: Path, cell, fps: float = 10.0, width: int = 480,
     out = Path(out)
     if out.suffix.lower() == ".gif":
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(f".{out.name}.tmp")
-        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
-                       duration=max(20, int(round(1000 * period))), loop=0)
-        tmp.replace(out)
+        replace_atomically(out, lambda tmp: frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                                                           duration=max(20, int(round(1000 * period))), loop=0))
     else:
-        out.mkdir(parents=True, exist_ok=True)
-        for i, img in enumerate(frames):
-            img.save(out / f"frame_{i:04d}.png")
+        _write_frames(out, frames)
     return out
+
+
+def _write_frames(out: Path, frames) -> None:
+    """``out/frame_NNNN.png``, one per frame, and no frame of an earlier render left beside
+    them: the frames are written apart first, so an interrupted render changes nothing."""
+    out.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".frames.", dir=out))
+    try:
+        for i, img in enumerate(frames):
+            img.save(staging / f"frame_{i:04d}.png")
+        for i in range(len(frames)):
+            os.replace(staging / f"frame_{i:04d}.png", out / f"frame_{i:04d}.png")
+        for stale in out.glob("frame_*.png"):
+            index = stale.stem.removeprefix("frame_")
+            if index.isdigit() and int(index) >= len(frames):
+                stale.unlink()
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def main(argv=None) -> int:

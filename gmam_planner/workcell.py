@@ -72,6 +72,8 @@ from .cell import ARM_JOINTS, Box, Cell
 from .distances import CONTACT_TOLERANCE, GROWN_SLACK, DistanceQueries
 from .geometry import Pose, yaw_quat
 from .kinematics import Kinematics
+from .outputs import replace_atomically
+from .params import ParameterError
 
 GRASP_OFFSET_Z = -0.015  # grasp frame relative to <side>_gripper, along its z axis (m)
 CONTACT_BREAKING_THRESHOLD = 1e-3  # m, Bullet's margin for reporting near-contacts (default 0.02)
@@ -385,6 +387,7 @@ class Workcell(Kinematics, DistanceQueries):
     def _find_home(self) -> dict[str, np.ndarray]:
         """The first candidate rest configuration (mirrored for right arms) that is valid for
         every arm alone and for all arms together (object absent)."""
+        candidates = []
         for cand in _HOME_CANDIDATES_LEFT:
             home = {}
             for arm in self.arms:
@@ -395,8 +398,31 @@ class Workcell(Kinematics, DistanceQueries):
                 home[arm] = np.clip(q, info.lo, info.hi)
             if all(self.arm_valid(arm, q) for arm, q in home.items()) and self.state_valid(home, None):
                 return home
+            candidates.append(home)
+        raise self._home_blocked(candidates[0])
+
+    def _home_blocked(self, home: dict[str, np.ndarray]) -> ParameterError:
+        """The cell error for a cell where no rest configuration is free: it names the
+        parameter to change (the obstacle in the way, else a robot's base) and what touches."""
+        self.set_configs(home)
+        self.set_object_pose(None)
+        self.state_valid(home, None)
+        pairs = self.colliding_pairs()
+        obstacles = [n.split("/")[1].removesuffix("+clearance") for pair in pairs for n in pair[:2]
+                     if n.startswith("obstacle/")]
+        robots = [n.split("/")[0] for pair in pairs for n in pair[:2] if n.split("/")[0] in self._robot_bodies]
+        if obstacles:
+            name = f"obstacle.{obstacles[0]}"
+            value = self.cell.params.get(f"{name}.position")
+            name += ".position"
+        else:
+            name = f"robot.{robots[0]}.base" if robots else "robots"
+            value = self.cell.params.get(name)
+        touching = "; ".join(list(dict.fromkeys(f"{a} touches {b}" for a, b, _ in pairs))[:3]) \
+            or "an arm is not valid alone"
         margin = f" with collision.arm_clearance {self.arm_clearance * 1000:g} mm" if self.arm_clearance else ""
-        raise WorkcellError(f"no collision-free home configuration in cell '{self.cell.name}'{margin}")
+        return ParameterError(name, value, f"no collision-free rest configuration for the arms in cell "
+                                           f"'{self.cell.name}'{margin} ({touching}); move it")
 
     def close(self) -> None:
         try:
@@ -735,8 +761,7 @@ class Workcell(Kinematics, DistanceQueries):
         rgb = self.render_frame(configs, object_pose, width, height, camera)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(rgb).save(path)
-        return path
+        return replace_atomically(path, lambda tmp: Image.fromarray(rgb).save(tmp))
 
     # ---- misc ----------------------------------------------------------------------------
 

@@ -419,6 +419,36 @@ def test_render_bag_frame_selection(written):
     np.testing.assert_allclose(last[1].position, plan.trajectory.object_poses[-1, :3])
 
 
+def test_rendering_frames_again_leaves_no_frame_of_the_earlier_render(written):
+    pytest.importorskip("PIL.Image")
+    from gmam_planner.replay import render_bag
+    directory, path, _ = written
+    frames = directory / "frames_again"
+    render_bag(path, frames, FakeWorkcell(), fps=4, width=8, height=6)
+    (frames / "notes.txt").write_text("mine")
+    assert len(list(frames.glob("frame_*.png"))) == 7
+    render_bag(path, frames, FakeWorkcell(), fps=1, width=8, height=6)
+    assert sorted(p.name for p in frames.iterdir()) == ["frame_0000.png", "frame_0001.png", "frame_0002.png",
+                                                        "notes.txt"]  # 0, 1 and the end 1.3 s
+
+
+def test_an_interrupted_write_keeps_the_previous_file():
+    import tempfile
+    from gmam_planner.outputs import replace_atomically
+    with tempfile.TemporaryDirectory() as d:
+        target = Path(d) / "cell.png"
+        target.write_bytes(b"the good one")
+
+        def half(tmp):
+            tmp.write_bytes(b"half")
+            raise KeyboardInterrupt  # Ctrl-C, SIGTERM (cli.Terminated) in the middle
+        with pytest.raises(KeyboardInterrupt):
+            replace_atomically(target, half)
+        assert target.read_bytes() == b"the good one" and os.listdir(d) == ["cell.png"]
+        replace_atomically(target, lambda tmp: tmp.write_bytes(b"new"))
+        assert target.read_bytes() == b"new" and os.listdir(d) == ["cell.png"]
+
+
 def test_render_bag_gif_and_frames(written):
     """The real pybullet workcell (slow: loads two Baxters)."""
     pytest.importorskip("pybullet")
@@ -534,3 +564,58 @@ def test_an_old_definitions_message_is_upgraded_field_by_field():
     assert request.seed == 7 and request.method == "gmam"
     assert request.object_goal.position.x == old["/gmam/request"].object_goal.position.x
     assert list(request.start_state.name) == []  # absent from its definition: the default
+
+
+# ---- a damaged bag is named, not a traceback ------------------------------------------------
+
+OLD_BAG = Path(__file__).parent / "data" / "bag_2d246e0"
+
+
+def _damaged_copy(tmp_path, offset: int, length: int = 2000) -> Path:
+    import shutil
+    copy = tmp_path / "damaged"
+    shutil.copytree(OLD_BAG, copy)
+    mcap = next(copy.glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
+    data[offset:offset + length] = b"\xff" * len(data[offset:offset + length])
+    mcap.write_bytes(bytes(data))
+    return copy
+
+
+@pytest.mark.parametrize("offset,inside", [(1794, OverflowError), (27807, UnicodeDecodeError)])
+def test_a_bag_with_damaged_records_raises_a_bag_error_naming_it(tmp_path, offset, inside):
+    from gmam_planner.replay import bag_samples
+    damaged = _damaged_copy(tmp_path, offset)  # a length field overflows; a type name does not decode
+    for read in (bag.read_plan_bag, bag_samples):
+        with pytest.raises(bag.BagError, match=f"{damaged}: damaged or unreadable bag") as info:
+            read(damaged)
+        assert isinstance(info.value.__cause__, inside)
+
+
+def test_gmam_check_names_a_damaged_bag(tmp_path, capsys):
+    from gmam_planner.cli import main
+    damaged = _damaged_copy(tmp_path, 1794)
+    assert main(["check", str(damaged), "--params", str(Path(__file__).parents[1] / "config" / "table.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert f"parameter 'BAG' = '{damaged}': damaged or unreadable bag" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("holding,fragment", [("not json", "is not the run-length list"),
+                                              ('[["a", 3]]', "has 3 entries for")])
+def test_holding_labels_that_do_not_read_are_a_bag_error(tmp_path, holding, fragment):
+    path = bag.write_plan_bag(tmp_path, "plan", REQUEST, make_plan(), URDF)
+    import yaml
+    meta = path / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    doc["rosbag2_bagfile_information"]["custom_data"]["gmam.holding"] = holding
+    meta.write_text(yaml.safe_dump(doc))
+    with pytest.raises(bag.BagError, match=fragment):
+        bag.read_plan_bag(path)
+
+
+def test_a_trajectory_with_a_non_finite_position_is_not_recorded(tmp_path):
+    plan = make_plan()
+    plan.trajectory.positions[3, 2] = np.inf
+    with pytest.raises(bag.BagError, match="not all finite"):
+        bag.write_plan_bag(tmp_path, "plan", REQUEST, plan, URDF)
+    assert list(tmp_path.iterdir()) == []

@@ -275,3 +275,63 @@ def test_bad_arm_clearance_names_the_parameter(tmp_path, value, fragment):
     with pytest.raises(ParameterError) as info:
         load_cell(_shelves_with_clearance(tmp_path, value, "arm_clearance"), require_geometry=True)
     assert info.value.name == "collision.arm_clearance" and fragment in str(info.value)
+
+
+# ---- the file reads as rcl reads it, so the nodes and the CLI see one cell -----------------
+
+def test_a_key_written_twice_in_one_map_is_an_error_not_the_last_one_kept(tmp_path):
+    with pytest.raises(ParameterError) as info:
+        load_params_file(write_params(tmp_path, BASE + "planner: {timeout: 5.0}\nplanner: {gripper_time: 0.5}"))
+    assert info.value.name == "params" and "key 'planner' appears twice" in str(info.value)
+
+
+@pytest.mark.parametrize("value", ["~", "null", ""])
+def test_a_parameter_without_a_value_is_an_error_not_its_default(tmp_path, value):
+    # rcl refuses `sig_s: ~`; read as unset it would have meant the complete SIG
+    err = error_of(tmp_path, BASE + f"sig_s: {value}")
+    assert err.name == "sig_s" and "has no value" in str(err)
+
+
+def test_numbers_with_an_exponent_but_no_dot_are_floats_as_in_rcl(tmp_path):
+    params = load_params_file(write_params(tmp_path, BASE + 'x: 2e-3\ny: 1.5e3\nz: 5\nw: "2e-3"'))
+    assert params["x"] == 0.002 and params["y"] == 1500.0
+    assert params["z"] == 5 and isinstance(params["z"], int) and params["w"] == "2e-3"
+
+
+def test_a_section_for_one_node_is_refused(tmp_path):
+    path = write_params(tmp_path, BASE)
+    path.write_text(path.read_text() + "/planner_node:\n  ros__parameters:\n    k: 2\n")
+    with pytest.raises(ParameterError, match="section '/planner_node'.*'/[*][*]' only"):
+        load_params_file(path)
+
+
+@pytest.mark.parametrize("text,fragment", [
+    ("/**:\n  ros__parameters: [1, 2]\n", "'ros__parameters' must be a map"),
+    (b"\xff\xfe\x00bin", "not a UTF-8 text file"),
+])
+def test_a_file_that_is_no_parameters_map_says_so(tmp_path, text, fragment):
+    path = tmp_path / "cell.yaml"
+    (path.write_bytes if isinstance(text, bytes) else path.write_text)(text)
+    with pytest.raises(ParameterError, match=fragment):
+        load_params_file(path)
+
+
+@pytest.mark.parametrize("name", ["baxter-a", "2baxter", "bax ter"])
+def test_a_robot_name_must_be_a_ros_name_token(tmp_path, name):
+    import yaml
+    doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
+    p = doc["/**"]["ros__parameters"]
+    p["robots"], p["robot"] = [name], {name: p["robot"]["baxter"]}
+    p["arm"] = {"left": f"{name}/left", "right": f"{name}/right"}
+    path = tmp_path / "cell.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ParameterError) as info:
+        load_cell(path, require_geometry=True)
+    assert info.value.name == "robots" and "ROS name token" in str(info.value)
+
+
+@pytest.mark.parametrize("color", [[2.0, 0.5, 0.5, 1.0], [0.5, 0.5, 0.5, -3.0]])
+def test_an_obstacle_colour_is_rgba_in_0_1(tmp_path, color):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_plus(tmp_path, "obstacle.bin.color", color), require_geometry=True)
+    assert info.value.name == "obstacle.bin.color" and "[0, 1]" in str(info.value)

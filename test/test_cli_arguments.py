@@ -68,6 +68,11 @@ def test_rendering_a_bag_in_another_cell_names_the_cell_file(tmp_path, capsys):
     (["preprocess", "--params", SHELVES, "--jobs", "0"], "parameter '--jobs' = 0: must be in [1, 64]"),
     (["queries", "--params", SHELVES, "--seed", "-1"], "parameter '--seed' = -1: must be an integer in [0, 4294967295]"),
     (["queries", "--params", SHELVES, "--count", "0"], "parameter '--count' = 0"),
+    (["automaton", "--arms", "3", "--k", "1", "--plot", "g.xyz"], "parameter '--plot' = 'g.xyz': must name a .png file"),
+    (["automaton", "--fig7", "fig7"], "parameter '--fig7' = 'fig7': must name a .png file"),
+    (["replay", str(OLD_BAG), "--rate", "nan"], "parameter '--rate' = nan: must be > 0"),
+    (["demo", "--params", SHELVES, "--seed", "-1"], "parameter '--seed' = -1"),  # before any node starts
+    (["demo", "--params", SHELVES, "--timeout", "nan"], "parameter '--timeout' = nan"),
 ])
 def test_bad_render_and_preprocess_arguments_are_named(capsys, argv, fragment):
     assert main(argv) == 2
@@ -102,6 +107,8 @@ def test_queries_prints_the_benchmarks_queries_with_a_bar_on_stderr(capsys):
     ("--render", ["replay", str(OLD_BAG), "--params", SHELVES, "--render", "{bad}/frames"]),
     ("--out", ["demo", "--params", SHELVES, "--out", "{bad}/demo"]),
     ("--out", ["bench", "--params", SHELVES, "--queries", "1", "--methods", "gmam", "--out", "{bad}/run"]),
+    ("--cache-dir", ["preprocess", "--params", SHELVES, "--cache-dir", "{bad}/cache"]),
+    ("--cache-dir", ["bench", "--params", SHELVES, "--queries", "1", "--methods", "gmam", "--cache-dir", "{bad}/c"]),
 ])
 def test_an_output_that_cannot_be_written_is_named_before_the_work(tmp_path, capsys, option, argv):
     blocker = tmp_path / "a_file"  # a path below a file cannot be created, not even by root
@@ -125,3 +132,34 @@ def test_output_directories_are_made_and_probed_without_leftovers(tmp_path):
         writable_dir("--out", target)
     with pytest.raises(ParameterError, match="is a directory, not a file"):
         writable_file("--out", tmp_path / "run")
+
+
+def _shelves_edited(tmp_path, edit) -> str:
+    import yaml
+    doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
+    edit(doc["/**"]["ros__parameters"])
+    path = tmp_path / "cell.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return str(path)
+
+
+def test_an_obstacle_where_the_arms_rest_is_named_with_what_it_touches(tmp_path, capsys):
+    def block(p):
+        p["obstacles"].append("blob")
+        p["obstacle"]["blob"] = {"size": [1.0, 1.0, 1.0], "position": [0.0, 0.0, 1.0]}
+    assert main(["render", "--params", _shelves_edited(tmp_path, block), "--out", str(tmp_path / "c.png")]) == 2
+    err = capsys.readouterr().err
+    assert "parameter 'obstacle.blob.position' = [0.0, 0.0, 1.0]: no collision-free rest configuration" in err
+    assert "touches obstacle/blob" in err and "Traceback" not in err
+
+
+def test_start_surfaces_no_arm_reaches_are_named_by_queries(tmp_path, capsys):
+    far = _shelves_edited(tmp_path, lambda p: p["robot"]["baxter"].update(base=[50.0, 0.0, 0.93, 0.0]))
+    assert main(["queries", "--params", far, "--count", "1", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "parameter 'surfaces.start' = ['shelf_low', 'shelf_high']: no stable pose" in err
+
+
+def test_a_params_file_that_cannot_be_read_is_named_as_the_option(tmp_path, capsys):
+    assert main(["render", "--params", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "c.png")]) == 2
+    assert f"parameter '--params' = '{tmp_path / 'none.yaml'}': cannot read file" in capsys.readouterr().err

@@ -113,3 +113,21 @@ def test_sigterm_while_building_roadmaps_stops_the_workers_at_once_and_caches_no
     assert took < 5.0, f"took {took:.1f} s: it waited for the roadmaps"  # each takes about 9 s
     assert not leftover, "roadmap workers outlived gmam preprocess"
     assert not list(cache.glob("*.json")), "a half-done preprocessing left a cache entry"
+
+
+def test_a_second_sigterm_during_the_clean_up_of_the_first_changes_nothing(tmp_path):
+    # `timeout` signals the command, then its whole process group: the command sees two
+    proc = subprocess.Popen([GMAM, "preprocess", "--params", str(CONFIG / "shelves.yaml"), "--cache-dir",
+                             str(tmp_path / "cache"), "--no-progress", "--jobs", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(5.0)  # computing (the cache is empty)
+        proc.send_signal(signal.SIGTERM)
+        time.sleep(0.01)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60.0)
+    finally:
+        _reap(proc)
+    assert proc.returncode == 143, err
+    assert "gmam preprocess: terminated" in err and "Traceback" not in err
+    assert not list((tmp_path / "cache").glob("*.json"))  # nothing half-written is left as a result

@@ -94,6 +94,12 @@ def test_a_plan_cut_short_does_not_end_home(planned):
     assert any(p.endswith("does not end at home") for p in problems)
 
 
+def test_a_non_finite_joint_position_is_named_and_nothing_else_is_measured(planned):
+    tr = _copy(planned[2])
+    tr.positions[10, 3] = np.nan
+    assert _check(planned, tr) == ["a non-finite joint position or time at point 10"]
+
+
 def _bag(tmp_path, planned, trajectory=None, start=None):
     cell, wc, plan, s, goal = planned
     if trajectory is not None:

@@ -77,7 +77,7 @@ def _text(s: dict, exhaustive: bool, closed_form: bool) -> str:
 def run(args: argparse.Namespace) -> int:
     for name, path in (("--plot", args.plot), ("--fig7", args.fig7)):
         if path:
-            writable_file(name, path)
+            writable_file(name, path, suffixes=(".png",))
     if args.fig7:
         from ..plots import plot_fig7
         plot_fig7(args.fig7)

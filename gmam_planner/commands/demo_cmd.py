@@ -14,6 +14,8 @@ import sys
 from ..cell import load_cell
 from ..launcher import Launch
 from ..outputs import writable_dir
+from ..params import ParameterError, check_seed
+from ..request import RequestError, limit_or_default
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -26,6 +28,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..queries import random_queries
     from ..workcell import Workcell
+    check_seed("--seed", args.seed)  # before the nodes start, as `gmam plan` would refuse them
+    try:
+        limit_or_default("--timeout", args.timeout, 0.0)
+    except RequestError as exc:
+        raise ParameterError("--timeout", args.timeout, exc.reason) from None
     cell = load_cell(args.params, require_geometry=True)
     out = writable_dir("--out", args.out)
     start, goal = random_queries(cell, Workcell(cell), 1, args.seed)[0]

@@ -17,10 +17,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..preprocess import preprocess
+    from ..preprocess import check_cache_dir, preprocess
     if args.jobs is not None and not 1 <= args.jobs <= MAX_JOBS:
         raise ParameterError("--jobs", args.jobs, f"must be in [1, {MAX_JOBS}] (as preprocessing.jobs)")
     cell = load_cell(args.params, require_geometry=True)
+    # minutes of work a cache that cannot be written would lose
+    check_cache_dir("--cache-dir" if args.cache_dir else "preprocessing.cache_dir", cell, args.cache_dir)
     _, report = preprocess(cell, cache_dir=args.cache_dir, progress=not args.no_progress, jobs=args.jobs)
     if args.json:
         print(json.dumps(report.as_dict()))

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..cell import load_cell
 from ..outputs import writable_file
@@ -20,13 +19,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..workcell import Workcell
-    if Path(args.out).suffix.lower() != ".png":
-        raise ParameterError("--out", args.out, "must name a .png file")
     for name, value in (("--width", args.width), ("--height", args.height)):
         if not 1 <= value <= MAX_SIDE:
             raise ParameterError(name, value, f"must be in [1, {MAX_SIDE}] pixels")
     cell = load_cell(args.params, require_geometry=True)
-    writable_file("--out", args.out)
+    writable_file("--out", args.out, suffixes=(".png",))
     Workcell(cell).render(args.out, width=args.width, height=args.height)
     print(f"wrote {args.out}")
     return 0

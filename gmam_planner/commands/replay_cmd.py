@@ -30,7 +30,7 @@ def require_bag(text: str) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     bag = require_bag(args.bag)
-    if args.rate <= 0:
+    if not args.rate > 0:  # NaN too; inf publishes as fast as possible
         raise ParameterError("--rate", args.rate, "must be > 0")
     if args.fps < 1:
         raise ParameterError("--fps", args.fps, "must be >= 1")

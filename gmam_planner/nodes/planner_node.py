@@ -27,7 +27,7 @@ from gmam_msgs_py.automaton_conv import automaton_from_msg
 from gmam_msgs_py.plan_conv import fill_response, raw_pose_from_msg, statistics_to_msg
 
 from ..automaton import build_automaton
-from ..bag import write_new_plan_bag
+from ..bag import BagError, write_new_plan_bag
 from ..baxter_model import BAXTER_URDF, find_share_dir
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
@@ -176,7 +176,8 @@ class PlannerNode(Node):
                     stem = time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}"
                     res.bag_path = str(write_new_plan_bag(self.bag_dir, stem, request, result.plan,
                                                           self._descriptions))
-                except OSError as exc:
+                except (OSError, BagError) as exc:  # the plan is still answered
+                    self.get_logger().error(f"bag not written: {exc}")
                     res.message += f"; bag not written: {exc}"
         self.get_logger().info(f"{request.method} request (seed {req.seed}): {res.message} "
                                f"[{time.monotonic() - t0:.2f} s]")
