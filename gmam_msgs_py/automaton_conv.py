@@ -23,6 +23,11 @@ def automaton_to_msg(automaton: Automaton) -> AutomatonMsg:
 
 
 def automaton_from_msg(msg: AutomatonMsg) -> Automaton:
+    """The automaton of ``msg``; ValueError naming the field a malformed message breaks."""
+    for i, s in enumerate(msg.states):
+        if s.kind not in _KIND_FROM_MSG:
+            raise ValueError(f"states[{i}].kind = {s.kind}: expected STABLE ({AutomatonState.STABLE}) "
+                             f"or HANDOFF ({AutomatonState.HANDOFF})")
     states = [State(s.name, _KIND_FROM_MSG[s.kind], tuple(tuple(a.arms) for a in s.arm_sets)) for s in msg.states]
     edges = [Edge(e.source, e.target, e.type, tuple(e.acting_arms)) for e in msg.edges]
     return Automaton(list(msg.arms), msg.k, states, edges, msg.exhaustive)

@@ -497,8 +497,10 @@ def write_plan_bag(directory: Path, name: str, request, plan: Plan,
     ``FileExistsError`` when that name is taken, ``ValueError`` for an unusable name and
     :class:`BagError` for an inconsistent plan; in every failure nothing is left behind.
     """
-    directory = Path(directory).expanduser()
+    directory = Path(directory).expanduser().absolute()  # the path it returns is the bag's wherever it is used
     safe = sanitize_bag_name(name)
+    if directory.exists() and not directory.is_dir():  # mkdir's FileExistsError would read as a taken name
+        raise NotADirectoryError(f"{directory} is not a directory")
     directory.mkdir(parents=True, exist_ok=True)
     final = directory / safe
     if final.resolve().parent != directory.resolve():  # belt and braces; cannot happen after sanitising

@@ -22,6 +22,10 @@ ROBOT_MODELS = ("baxter",)
 RUNTIME_ONLY = ("preprocessing.jobs", "preprocessing.cache_dir")
 MAX_JOBS = 64  # preprocessing.jobs and gmam preprocess --jobs
 MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mistake
+# below these a plan of seconds lasts days (its trajectory times overflow a Duration, its bag
+# holds billions of joint states): surely a unit mistake
+MIN_VELOCITY_SCALING = 0.01  # planner.velocity_scaling, of the URDF velocity limits
+MIN_ACCELERATION = 0.01  # rad/s^2, planner.max_acceleration
 MAX_CLEARANCE = 0.1  # m, collision.clearance: more would leave no room in a shelf
 MAX_ARM_CLEARANCE = 0.05  # m, collision.arm_clearance: more would leave no room for a handoff
 # rad per joint, planner.check_resolution: the step every returned plan is collision-checked at
@@ -295,9 +299,24 @@ def _parse_preprocessing(params: Params) -> PreprocessingParams:
         handoffs_per_edge=get_int(params, p + "handoffs_per_edge", d.handoffs_per_edge, lo=1, hi=1000),
         roadmap_milestones=get_int(params, p + "roadmap_milestones", d.roadmap_milestones, lo=10, hi=200000),
         ik_restarts=get_int(params, p + "ik_restarts", d.ik_restarts, lo=1, hi=1000),
-        cache_dir=get_str(params, p + "cache_dir", d.cache_dir),
+        cache_dir=get_dir(params, p + "cache_dir", d.cache_dir),
         jobs=get_int(params, p + "jobs", d.jobs, lo=1, hi=MAX_JOBS),
     )
+
+
+def get_dir(params: Params, name: str, default: str) -> str:
+    """A directory parameter, as written (``~`` is expanded where it is used): non-empty, its
+    ``~user`` known, and not an existing file, so that nothing fails only when it is written."""
+    text = get_str(params, name, default)
+    if not text.strip():
+        raise ParameterError(name, text, "must name a directory")
+    try:
+        path = expand_path(text)
+    except RuntimeError as exc:  # '~nosuchuser': pathlib cannot find that home
+        raise ParameterError(name, text, f"cannot expand '~': {exc}") from None
+    if path.exists() and not path.is_dir():
+        raise ParameterError(name, text, "exists and is not a directory")
+    return text
 
 
 def _parse_planner(params: Params) -> PlannerParams:
@@ -305,10 +324,10 @@ def _parse_planner(params: Params) -> PlannerParams:
     return PlannerParams(
         timeout=get_float(params, "planner.timeout", d.timeout, lo=0.0, lo_open=True),
         goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True),
-        bag_dir=get_str(params, "planner.bag_dir", d.bag_dir),
+        bag_dir=get_dir(params, "planner.bag_dir", d.bag_dir),
         warm_up=get_bool(params, "planner.warm_up", d.warm_up),
-        velocity_scaling=get_float(params, "planner.velocity_scaling", d.velocity_scaling, lo=0.0, hi=1.0,
-                                   lo_open=True),
+        velocity_scaling=get_float(params, "planner.velocity_scaling", d.velocity_scaling, lo=MIN_VELOCITY_SCALING,
+                                   hi=1.0),
         max_acceleration=_parse_max_acceleration(params),
         gripper_time=get_float(params, "planner.gripper_time", d.gripper_time, lo=0.0, hi=MAX_GRIPPER_TIME),
         check_resolution=get_float(params, "planner.check_resolution", d.check_resolution,
@@ -333,8 +352,9 @@ def _parse_max_acceleration(params: Params) -> tuple[float, ...] | None:
     if len(values) not in (1, len(ARM_JOINTS)):
         raise ParameterError(name, params[name], f"expected 1 value or {len(ARM_JOINTS)} (joints "
                                                  f"{' '.join(ARM_JOINTS)}), got {len(values)}")
-    if not all(v > 0 for v in values):
-        raise ParameterError(name, params[name], "accelerations must be > 0 ([0.0] = no limit)")
+    if not all(v >= MIN_ACCELERATION for v in values):
+        raise ParameterError(name, params[name], f"accelerations must be >= {MIN_ACCELERATION} rad/s^2 "
+                                                 "([0.0] = no limit)")
     return tuple(values * len(ARM_JOINTS) if len(values) == 1 else values)
 
 

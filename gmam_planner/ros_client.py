@@ -11,7 +11,7 @@ from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.plan_conv import pose_to_msg
 
 from .geometry import Pose
-from .nodes.common import PLAN_SERVICE
+from .nodes.common import PLAN_SERVICE, SERVICE_QOS
 
 
 
@@ -47,7 +47,7 @@ class PlanClient:
         if self._own and not rclpy.ok():
             rclpy.init()
         self.node = node or Node("gmam_plan_client")
-        self.client = self.node.create_client(PlanManipulation, PLAN_SERVICE)
+        self.client = self.node.create_client(PlanManipulation, PLAN_SERVICE, qos_profile=SERVICE_QOS)
 
     def wait(self, timeout: float) -> bool:
         return self.client.wait_for_service(timeout_sec=timeout)

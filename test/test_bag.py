@@ -619,3 +619,16 @@ def test_a_trajectory_with_a_non_finite_position_is_not_recorded(tmp_path):
     with pytest.raises(bag.BagError, match="not all finite"):
         bag.write_plan_bag(tmp_path, "plan", REQUEST, plan, URDF)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_bag_directory_that_is_a_file_is_said_so_not_taken_for_a_used_name(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    with pytest.raises(NotADirectoryError, match="is not a directory"):
+        bag.write_new_plan_bag(blocker, "plan", REQUEST, make_plan(), URDF)
+
+
+def test_a_bag_path_is_absolute_whatever_directory_it_was_given(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = bag.write_plan_bag(Path("bags"), "plan", REQUEST, make_plan(), URDF)
+    assert path.is_absolute() and path == tmp_path / "bags" / "plan"

@@ -222,9 +222,9 @@ def test_overlap_motions_is_off_by_default_a_bool_and_no_preprocessing_setting(t
     ("check_resolution", 0.1, "must be <= 0.05"),  # coarser than the search's own step
     ("check_resolution", "fine", "expected a number"),
     ("max_acceleration", [1.0, 2.0], "expected 1 value or 7"),
-    ("max_acceleration", [4.0, -1.0, 4.0, 4.0, 4.0, 4.0, 4.0], "must be > 0"),
+    ("max_acceleration", [4.0, -1.0, 4.0, 4.0, 4.0, 4.0, 4.0], "must be >= 0.01"),
     ("max_acceleration", "fast", "list of numbers"),
-    ("velocity_scaling", 0.0, "must be > 0.0"),
+    ("velocity_scaling", 0.0, "must be >= 0.01"),
     ("velocity_scaling", 1.5, "must be <= 1.0"),
     ("gripper_time", -0.5, "must be >= 0.0"),
     ("gripper_time", 30.0, "must be <= 10.0"),
@@ -335,3 +335,24 @@ def test_an_obstacle_colour_is_rgba_in_0_1(tmp_path, color):
     with pytest.raises(ParameterError) as info:
         load_cell(_shelves_plus(tmp_path, "obstacle.bin.color", color), require_geometry=True)
     assert info.value.name == "obstacle.bin.color" and "[0, 1]" in str(info.value)
+
+
+@pytest.mark.parametrize("name", ["planner.bag_dir", "preprocessing.cache_dir"])
+@pytest.mark.parametrize("value,fragment", [("~nosuchuser_gmam/x", "cannot expand '~'"), ("", "must name a directory"),
+                                            ("{file}", "exists and is not a directory")])
+def test_a_directory_parameter_that_cannot_be_one_is_named_at_start_up(tmp_path, name, value, fragment):
+    (tmp_path / "a_file").write_text("")
+    value = value.replace("{file}", str(tmp_path / "a_file"))
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_plus(tmp_path, name, value), require_geometry=True)
+    assert info.value.name == name and fragment in str(info.value)
+
+
+@pytest.mark.parametrize("name,value,fragment", [
+    ("planner.velocity_scaling", 1e-9, "must be >= 0.01"),
+    ("planner.max_acceleration", [1e-12], "accelerations must be >= 0.01 rad/s^2"),
+])
+def test_execution_timing_that_would_stretch_a_plan_over_days_is_refused(tmp_path, name, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_plus(tmp_path, name, value), require_geometry=True)
+    assert info.value.name == name and fragment in str(info.value)

@@ -93,9 +93,16 @@ def test_timeout_returns_promptly_with_timeout_status(session):
     assert r["status"] == 3 and r["elapsed"] < 10.0, r
 
 
+def test_a_malformed_automaton_message_is_ignored_and_planning_goes_on(session):
+    *_, alive, log = session
+    assert session[5]["after_rogue"]["success"], session[5]["after_rogue"]
+    assert "ignoring /gmam/automaton: malformed G_MAM message: states[0].kind = 7" in log
+    assert all(alive.values())
+
+
 def test_concurrent_calls_all_answered_and_node_still_serves(session):
     results = session[5]
-    assert results["concurrent_answered"] == 3
+    assert results["concurrent_answered"] == 25 and results["concurrent_busy_success"]
     assert results["still_serving"]
 
 
@@ -212,6 +219,10 @@ def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(sessi
     assert params["gripper"] == {"ok": True, "reason": ""}, params
     assert params["bad_timeout"]["ok"] is False
     assert "parameter 'planner.timeout' = -1.0: must be > 0.0" in params["bad_timeout"]["reason"]
+    for key, fragment in (("bad_bag_dir", "parameter 'planner.bag_dir' = '~nosuchuser/bags': cannot expand '~'"),
+                          ("empty_bag_dir", "parameter 'planner.bag_dir' = '': must name a directory"),
+                          ("tiny_scaling", "parameter 'planner.velocity_scaling' = 1e-09: must be >= 0.01")):
+        assert params[key]["ok"] is False and fragment in params[key]["reason"], params[key]
     for key, name in (("fixed", "object.size"), ("preprocessing", "preprocessing.seed")):
         assert params[key]["ok"] is False
         assert params[key]["reason"].startswith(f"{name}: read from the cell file at start-up"), params[key]

@@ -22,6 +22,16 @@ LATCHED = QoSProfile(
 )
 
 
+# The planning and automaton services and their clients: every request is kept until it is
+# served. rclpy's default keeps the last 10, so with the planner busy on one query an 11th
+# call from other clients was dropped unanswered (the node plans one query at a time).
+SERVICE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin until shutdown; configuration errors exit with 2."""
     rclpy.init(args=args if args is not None else sys.argv)

@@ -11,7 +11,7 @@ from gmam_msgs_py.automaton_conv import automaton_to_msg
 
 from ..automaton import build_automaton
 from ..ros_params import load_node_cell
-from .common import LATCHED, run_node
+from .common import LATCHED, SERVICE_QOS, run_node
 
 AUTOMATON_TOPIC = "/gmam/automaton"
 GET_AUTOMATON_SERVICE = "/gmam/get_automaton"
@@ -25,7 +25,7 @@ class GraphNode(Node):
         self._msg = automaton_to_msg(self.automaton)
         self._pub = self.create_publisher(AutomatonMsg, AUTOMATON_TOPIC, LATCHED)
         self._pub.publish(self._msg)
-        self.create_service(GetAutomaton, GET_AUTOMATON_SERVICE, self._serve)
+        self.create_service(GetAutomaton, GET_AUTOMATON_SERVICE, self._serve, qos_profile=SERVICE_QOS)
         s = self.automaton.summary()
         self.get_logger().info(
             f"G_MAM for cell '{cell.name}': n={len(cell.arms)} k={cell.k}, {s['stable_states']} stable + "

@@ -27,12 +27,12 @@ from gmam_msgs_py.automaton_conv import automaton_from_msg
 from gmam_msgs_py.plan_conv import fill_response, raw_pose_from_msg, statistics_to_msg
 
 from ..automaton import build_automaton
-from ..bag import BagError, write_new_plan_bag
+from ..bag import write_new_plan_bag
 from ..baxter_model import BAXTER_URDF, find_share_dir
 from ..planner import Planner, PlanningRequest, Status
 from ..ros_params import load_node_cell
 from ..workcell import Workcell
-from .common import LATCHED, PLAN_SERVICE, run_node
+from .common import LATCHED, PLAN_SERVICE, SERVICE_QOS, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
 
@@ -46,6 +46,10 @@ _INPUTS = {"automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (Artifacts
 RUNTIME_PARAMETERS = ("planner.timeout", "planner.goal_tolerance", "planner.bag_dir", "planner.velocity_scaling",
                       "planner.max_acceleration", "planner.gripper_time", "planner.refine_factor",
                       "planner.overlap_motions")
+
+
+# what a message that is not what our own nodes publish raises when it is read
+_MALFORMED = (ValueError, KeyError, IndexError, TypeError, AttributeError)
 
 
 class PlannerNode(Node):
@@ -63,7 +67,7 @@ class PlannerNode(Node):
         self.planner: Planner | None = None
         for key, (msg_type, topic) in _INPUTS.items():
             self.create_subscription(msg_type, topic, lambda m, k=key: self._receive(k, m), LATCHED)
-        self.create_service(PlanManipulation, PLAN_SERVICE, self._serve)
+        self.create_service(PlanManipulation, PLAN_SERVICE, self._serve, qos_profile=SERVICE_QOS)
         self._wait_timer = self.create_timer(5.0, self._log_waiting)
         self.get_logger().info(f"cell '{self.cell.name}': waiting for {', '.join(self._missing())}")
 
@@ -95,21 +99,29 @@ class PlannerNode(Node):
         try:
             artifacts = artifacts_from_msgs(self._received["artifacts"], self._received["roadmaps"],
                                             self._received["heuristic"])
-        except ValueError as exc:
-            self.get_logger().error(f"inconsistent preprocessing artifacts: {exc}")
+        except _MALFORMED as exc:  # a message from some other publisher: never fatal
+            self._reject(ARTIFACTS_TOPIC, f"inconsistent preprocessing artifacts: {exc!r}")
             return
         if artifacts.cell_hash != self.cell.digest():
             self._reject(ARTIFACTS_TOPIC, "the preprocessing artifacts are for a different cell file")
             return
         self._rejected.pop(ARTIFACTS_TOPIC, None)
-        automaton = automaton_from_msg(self._received["automaton"])
-        difference = self._expected.difference(automaton)
+        try:
+            automaton = automaton_from_msg(self._received["automaton"])
+            difference = self._expected.difference(automaton)
+        except _MALFORMED as exc:
+            self._reject(AUTOMATON_TOPIC, f"malformed G_MAM message: {exc}")
+            return
         if difference is not None:
             # graph_node runs with another cell file: every query would fail on it
             self._reject(AUTOMATON_TOPIC, f"its G_MAM has {difference} for this cell's file")
             return
         self._rejected.pop(AUTOMATON_TOPIC, None)
-        planner = Planner(self.cell, self.workcell, automaton, artifacts)
+        try:
+            planner = Planner(self.cell, self.workcell, automaton, artifacts)
+        except _MALFORMED as exc:
+            self._reject(ARTIFACTS_TOPIC, f"cannot plan with these artifacts: {exc!r}")
+            return
         if self.cell.planner.warm_up:
             self._warm_up(planner)
         self.planner = planner
@@ -161,24 +173,25 @@ class PlannerNode(Node):
         t0 = time.monotonic()
         try:
             result = self.planner.plan(request)
+            res.status, res.message = int(result.status), result.message
+            res.success = result.status == Status.SUCCESS
+            if result.plan is None and result.statistics is not None:
+                res.statistics = statistics_to_msg(result.statistics)  # what the failed search did
+            if result.plan is not None:
+                fill_response(res, result.plan)
         except Exception as exc:  # noqa: BLE001 - the node must keep serving
             self.get_logger().error(f"planning failed: {exc!r}")
-            res.success, res.status, res.message = False, PlanManipulation.Response.INTERNAL_ERROR, f"internal error: {exc}"
+            res = PlanManipulation.Response(success=False, status=PlanManipulation.Response.INTERNAL_ERROR,
+                                            message=f"internal error: {exc}")
             return res
-        res.status, res.message = int(result.status), result.message
-        res.success = result.status == Status.SUCCESS
-        if result.plan is None and result.statistics is not None:
-            res.statistics = statistics_to_msg(result.statistics)  # what the failed search did
-        if result.plan is not None:
-            fill_response(res, result.plan)
-            if req.record and res.success:
-                try:
-                    stem = time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}"
-                    res.bag_path = str(write_new_plan_bag(self.bag_dir, stem, request, result.plan,
-                                                          self._descriptions))
-                except (OSError, BagError) as exc:  # the plan is still answered
-                    self.get_logger().error(f"bag not written: {exc}")
-                    res.message += f"; bag not written: {exc}"
+        if result.plan is not None and req.record and res.success:
+            try:
+                stem = time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}"
+                res.bag_path = str(write_new_plan_bag(self.bag_dir, stem, request, result.plan,
+                                                      self._descriptions))
+            except Exception as exc:  # noqa: BLE001 - the plan is still answered
+                self.get_logger().error(f"bag not written: {exc!r}")
+                res.message += f"; bag not written: {exc}"
         self.get_logger().info(f"{request.method} request (seed {req.seed}): {res.message} "
                                f"[{time.monotonic() - t0:.2f} s]")
         return res

@@ -70,12 +70,15 @@ def main() -> int:
         res = client.call_ready(req, 120.0)
         results[name] = {"success": res.success, "status": res.status, "message": res.message,
                          "elapsed": time.monotonic() - t0}
-    # Several clients at once: all answered (queued by the node).
-    futures = [client.client.call_async(make_request(start, goal, method="bogus")) for _ in range(3)]
-    deadline = time.monotonic() + 60.0
+    # Many calls at once, while the node plans a real query: all answered (queued by the node;
+    # rclpy's default service QoS kept the last 10 and dropped the others unanswered).
+    busy = client.client.call_async(make_request(start, goal, timeout=60.0, seed=3))
+    futures = [busy] + [client.client.call_async(make_request(start, goal, method="bogus")) for _ in range(24)]
+    deadline = time.monotonic() + 120.0
     while not all(f.done() for f in futures) and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.1)
     results["concurrent_answered"] = sum(1 for f in futures if f.done())
+    results["concurrent_busy_success"] = busy.done() and busy.result().success
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3, record=True), 200.0)
     results["solve"] = {"success": res.success, "status": res.status, "message": res.message,
                         "bag_path": res.bag_path, "points": len(res.trajectory.points),
@@ -114,7 +117,11 @@ def main() -> int:
     results["params"] = {"gripper": set_parameter(node, "planner_node", "planner.gripper_time", 0.6),
                          "bad_timeout": set_parameter(node, "planner_node", "planner.timeout", -1.0),
                          "fixed": set_parameter(node, "planner_node", "object.size", [0.04, 0.04, 0.2]),
-                         "preprocessing": set_parameter(node, "preprocessing_node", "preprocessing.seed", 7)}
+                         "preprocessing": set_parameter(node, "preprocessing_node", "preprocessing.seed", 7),
+                         # each once crashed the node: a home pathlib cannot find, a plan of days
+                         "bad_bag_dir": set_parameter(node, "planner_node", "planner.bag_dir", "~nosuchuser/bags"),
+                         "empty_bag_dir": set_parameter(node, "planner_node", "planner.bag_dir", ""),
+                         "tiny_scaling": set_parameter(node, "planner_node", "planner.velocity_scaling", 1e-9)}
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
     tr = plan_from_response(res).trajectory if res.success else None
     results["after_params"] = {"success": res.success, "waits": [] if tr is None else [
@@ -134,6 +141,13 @@ def main() -> int:
                              "transitions": [(t.kind, list(t.arms)) for t in res.transitions],
                              "comments": [t.comment for t in res.transitions],
                              "duration": plan_from_response(res).trajectory.duration if res.success else 0.0}
+    # a malformed G_MAM from some other publisher is ignored, logged, and planning goes on
+    from gmam_msgs.msg import Automaton, AutomatonState
+    rogue = node.create_publisher(Automaton, "/gmam/automaton", LATCHED)
+    rogue.publish(Automaton(arms=["left", "right"], k=1, states=[AutomatonState(name="left", kind=7)]))
+    time.sleep(2.0)
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
+    results["after_rogue"] = {"success": res.success, "message": res.message}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}
