@@ -39,7 +39,7 @@ from typing import Any, Iterable, Sequence
 
 from .bench_report import summary_markdown, write_plots
 from .cache import atomic_write as cache_atomic_write
-from .cell import MAX_JOBS
+from .cell import MAX_JOBS, MAX_TIMEOUT
 from .params import ParameterError, check_seed
 from .path_profile import mean_stages, stage_profile
 from .plan import METHODS, duration_seconds
@@ -103,6 +103,8 @@ def validate(config: BenchConfig):
         raise ParameterError("--timeout", config.timeout, "must be a number of seconds") from None
     if not math.isfinite(timeout) or timeout <= 0:
         raise ParameterError("--timeout", config.timeout, "must be a finite number of seconds > 0")
+    if timeout > MAX_TIMEOUT:  # the planner refuses it, so every row would fail
+        raise ParameterError("--timeout", config.timeout, f"must be <= {MAX_TIMEOUT:g} s, as a request's")
     check_seed("--seed", config.seed)
     if config.check and config.via_service:
         raise ParameterError("--check", True, "re-checks plans in the bench's worker processes, not with --via-service")

@@ -26,6 +26,9 @@ MAX_GRIPPER_TIME = 10.0  # s, planner.gripper_time: longer is surely a unit mist
 # holds billions of joint states): surely a unit mistake
 MIN_VELOCITY_SCALING = 0.01  # planner.velocity_scaling, of the URDF velocity limits
 MIN_ACCELERATION = 0.01  # rad/s^2, planner.max_acceleration
+# s, planner.timeout and a request's timeout: the node plans one query at a time, so one
+# without a limit (a sampling method never exhausts an unsolvable query) holds every caller
+MAX_TIMEOUT = 3600.0
 MAX_CLEARANCE = 0.1  # m, collision.clearance: more would leave no room in a shelf
 MAX_ARM_CLEARANCE = 0.05  # m, collision.arm_clearance: more would leave no room for a handoff
 # rad per joint, planner.check_resolution: the step every returned plan is collision-checked at
@@ -322,7 +325,7 @@ def get_dir(params: Params, name: str, default: str) -> str:
 def _parse_planner(params: Params) -> PlannerParams:
     d = PlannerParams()
     return PlannerParams(
-        timeout=get_float(params, "planner.timeout", d.timeout, lo=0.0, lo_open=True),
+        timeout=get_float(params, "planner.timeout", d.timeout, lo=0.0, lo_open=True, hi=MAX_TIMEOUT),
         goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True),
         bag_dir=get_dir(params, "planner.bag_dir", d.bag_dir),
         warm_up=get_bool(params, "planner.warm_up", d.warm_up),

@@ -47,7 +47,8 @@ from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
 from .request import (HELD_ANGLE_TOLERANCE, HELD_POSITION_TOLERANCE, PlanningRequest, RequestError,
-                      away_from_home, checked_pose, limit_or_default, start_configurations)
+                      away_from_home, checked_pose, limit_or_default, request_timeout,
+                      start_configurations)
 from .roadmap import RoadmapGraph
 from .rrt import DEFAULT_SAMPLES as RRT_SAMPLES, RRTConnect
 from .search import EXHAUSTED, SUCCESS as SEARCH_SUCCESS, TIMEOUT as SEARCH_TIMEOUT, AutomatonHeuristic, GmamSearch
@@ -300,7 +301,7 @@ class Planner:
         method = "gmam" if method in ("", None) else method
         if method not in METHODS:
             raise RequestError("method", f"unknown method {method!r} (expected one of {', '.join(METHODS)})")
-        timeout = limit_or_default("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
+        timeout = request_timeout("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
         tolerance = limit_or_default("goal_tolerance", getattr(req, "goal_tolerance", 0.0), self.cell.planner.goal_tolerance)
         try:
             seed = int(getattr(req, "seed", 0))

@@ -13,6 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .cell import MAX_TIMEOUT
 from .geometry import Pose
 
 AT_HOME = 1e-6  # rad: an arm this close to home in every joint is at home
@@ -68,10 +69,11 @@ def checked_pose(field: str, position, orientation) -> Pose:
     return Pose(p.copy(), q / norm)
 
 
-def limit_or_default(field: str, value, default: float) -> float:
+def limit_or_default(field: str, value, default: float, hi: float | None = None) -> float:
     """A request's time limit or tolerance: ``value`` when > 0, ``default`` when 0.
 
-    Raises :class:`RequestError` (``field``) for a value that is not a finite number >= 0.
+    Raises :class:`RequestError` (``field``) for a value that is not a finite number >= 0, or
+    is above ``hi``.
     """
     try:
         v = float(value)
@@ -81,7 +83,14 @@ def limit_or_default(field: str, value, default: float) -> float:
         raise RequestError(field, f"must be finite, got {v}")
     if v < 0:
         raise RequestError(field, f"must be >= 0 (0 = default), got {v}")
+    if hi is not None and v > hi:
+        raise RequestError(field, f"must be <= {hi:g}, got {v:g}")
     return v if v > 0 else default
+
+
+def request_timeout(field: str, value, default: float) -> float:
+    """A request's search time limit: as :func:`limit_or_default`, at most ``MAX_TIMEOUT``."""
+    return limit_or_default(field, value, default, hi=MAX_TIMEOUT)
 
 
 def start_configurations(workcell, arms: Sequence[str], home: dict[str, np.ndarray],
@@ -134,4 +143,4 @@ def away_from_home(configs: dict[str, np.ndarray], home: dict[str, np.ndarray]) 
 
 
 __all__ = ["AT_HOME", "QUATERNION_TOLERANCE", "PlanningRequest", "RequestError", "away_from_home", "checked_pose",
-           "limit_or_default", "start_configurations"]
+           "limit_or_default", "request_timeout", "start_configurations"]

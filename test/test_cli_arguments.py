@@ -163,3 +163,11 @@ def test_start_surfaces_no_arm_reaches_are_named_by_queries(tmp_path, capsys):
 def test_a_params_file_that_cannot_be_read_is_named_as_the_option(tmp_path, capsys):
     assert main(["render", "--params", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "c.png")]) == 2
     assert f"parameter '--params' = '{tmp_path / 'none.yaml'}': cannot read file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["plan", *POSES, "--timeout", "3601", "--wait", "0"],
+                                  ["bench", "--params", SHELVES, "--queries", "1", "--timeout", "1e9"]])
+def test_a_timeout_above_an_hour_is_refused_as_the_service_refuses_it(capsys, argv):
+    # the node plans one query at a time: a sampling method on an unsolvable query would hold it
+    assert main(argv) == 2
+    assert "parameter '--timeout'" in capsys.readouterr().err

@@ -513,6 +513,7 @@ def test_bad_requests_name_the_field(setup):
         (PlanningRequest(start, goal, method="rrt"), "method", "unknown method"),
         (PlanningRequest(start, goal, timeout=-1.0), "timeout", ">= 0"),
         (PlanningRequest(start, goal, timeout=math.nan), "timeout", "finite"),
+        (PlanningRequest(start, goal, timeout=1e9), "timeout", "must be <= 3600"),
         (PlanningRequest(start, goal, goal_tolerance=-0.1), "goal_tolerance", ">= 0"),
         (PlanningRequest(None, goal), "object_start", "not a pose"),
     ]

@@ -15,7 +15,7 @@ from ..cell import load_cell
 from ..launcher import Launch
 from ..outputs import writable_dir
 from ..params import ParameterError, check_seed
-from ..request import RequestError, limit_or_default
+from ..request import RequestError, request_timeout
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     from ..workcell import Workcell
     check_seed("--seed", args.seed)  # before the nodes start, as `gmam plan` would refuse them
     try:
-        limit_or_default("--timeout", args.timeout, 0.0)
+        request_timeout("--timeout", args.timeout, 0.0)
     except RequestError as exc:
         raise ParameterError("--timeout", args.timeout, exc.reason) from None
     cell = load_cell(args.params, require_geometry=True)

@@ -119,12 +119,13 @@ def _pose(text: str, name: str):
 
 def _checked_arguments(args: argparse.Namespace) -> None:
     from ..plan import METHODS
-    from ..request import RequestError, limit_or_default
+    from ..request import RequestError, limit_or_default, request_timeout
     if args.method not in METHODS:
         raise ParameterError("--method", args.method, f"expected one of {', '.join(METHODS)}")
-    for name, value in (("--timeout", args.timeout), ("--tolerance", args.tolerance)):
+    for name, value, check in (("--timeout", args.timeout, request_timeout),
+                               ("--tolerance", args.tolerance, limit_or_default)):
         try:
-            limit_or_default(name, value, 0.0)
+            check(name, value, 0.0)
         except RequestError as exc:
             raise ParameterError(name, value, exc.reason) from None
     if not math.isfinite(args.wait) or args.wait < 0:
