@@ -567,6 +567,18 @@ class Workcell(Kinematics, DistanceQueries):
         self.checks += 1
         return pybullet.getContactPoints(physicsClientId=self._cid)
 
+    def _penetrates(self, c) -> bool:
+        """Contact ``c`` (deeper than CONTACT_TOLERANCE) is a penetration of the shapes now.
+
+        Bullet keeps a pair's contact points from one check to the next while the pair's boxes
+        overlap, re-measuring their depth along the normal of when they were found: after a
+        move they can still report a penetration the shapes no longer have (4 points at -6 cm
+        between two fingers 2.6 cm apart), and a check then depended on the checks before it,
+        so a plan on what the process had planned before.  ``getClosestPoints`` keeps nothing."""
+        fresh = pybullet.getClosestPoints(c[1], c[2], 0.0, linkIndexA=c[3], linkIndexB=c[4],
+                                          physicsClientId=self._cid)
+        return any(f[8] < -CONTACT_TOLERANCE for f in fresh)
+
     def arm_valid(self, arm: str, q=None) -> bool:
         """``arm`` at ``q`` free of the static environment and of itself (other arms and the
         object are ignored)."""
@@ -591,7 +603,7 @@ class Workcell(Kinematics, DistanceQueries):
                     touched.add((*inner, copy))
                 continue
             oa, ob = owner.get((c[1], c[3]), -3), owner.get((c[2], c[4]), -3)
-            if (oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1)):
+            if ((oa == me and ob in (me, -1)) or (ob == me and oa in (me, -1))) and self._penetrates(c):
                 return False
         return not touched or not self._within_margins(touched)
 
@@ -639,7 +651,8 @@ class Workcell(Kinematics, DistanceQueries):
                 continue
             if c[2] == obj and (c[1], c[3]) in allowed:
                 continue
-            return False
+            if self._penetrates(c):
+                return False
         if touched and self._within_margins(touched):
             return False
         if self.arm_clearance > 0.0:
@@ -654,7 +667,7 @@ class Workcell(Kinematics, DistanceQueries):
         out = []
         copies = self._copies  # touching one is not a collision
         for c in self._contacts():
-            if c[8] < -CONTACT_TOLERANCE and c[1] not in copies and c[2] not in copies:
+            if c[8] < -CONTACT_TOLERANCE and c[1] not in copies and c[2] not in copies and self._penetrates(c):
                 out.append((self._name(c[1], c[3]), self._name(c[2], c[4]), float(c[8])))
         return out
 

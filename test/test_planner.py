@@ -17,6 +17,7 @@ from gmam_planner.geometry import Pose
 from gmam_planner.plan_check import check_trajectory
 from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.queries import random_queries
+from gmam_planner.workcell import Workcell
 
 from conftest import shelves_planning
 
@@ -926,3 +927,24 @@ def test_a_motion_into_a_colliding_goal_is_refused_before_any_route(setup, found
     wps, why = ex._single_motion("left", start, home["left"], {"right": home["right"]}, palm, {}, None, [], None, None)
     assert wps is None and why == "goal collision"
     wc.set_configs(home)
+
+
+def test_a_plan_does_not_depend_on_what_the_process_planned_before():
+    # Bullet kept two fingers' contact points from earlier checks and reported a 6 cm
+    # penetration where the fingers were 2.6 cm apart: random_mmp's plan of query 0 changed
+    # (14 -> 13 transitions) when G_MAM had planned query 1 in the same process first
+    cell, wc, artifacts, automaton = shelves_planning()
+    other = Workcell(cell)
+    try:
+        queries = random_queries(cell, wc, 2, seed=0)
+        request = PlanningRequest(*queries[0], 0.0, "random_mmp", TIMEOUT, 5)
+        after = Planner(cell, wc, automaton, artifacts)
+        assert after.plan(PlanningRequest(*queries[1], 0.0, "gmam", TIMEOUT, 5)).status == Status.SUCCESS
+        first, alone = after.plan(request), Planner(cell, other, automaton, artifacts).plan(request)
+        assert first.status == alone.status == Status.SUCCESS
+        assert [(t.kind, t.from_state, t.to_state) for t in first.plan.transitions] == \
+            [(t.kind, t.from_state, t.to_state) for t in alone.plan.transitions]
+        np.testing.assert_array_equal(first.plan.trajectory.positions, alone.plan.trajectory.positions)
+    finally:
+        other.close()
+        wc.close()
