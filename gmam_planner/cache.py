@@ -212,6 +212,22 @@ def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None
     _fsync_dir(path.parent)
 
 
+STALE_TEMP_S = 3600.0  # a temp file this old belongs to a writer that died
+
+
+def remove_stale_temps(root: Path, stem: str) -> None:
+    """The temp files of an entry's writers that died (killed between write and rename),
+    older than STALE_TEMP_S; run whenever the entry is read or written, so they do not pile up
+    beside an entry that is only ever loaded."""
+    now = time.time()
+    for p in Path(root).glob(f".{stem}.*.tmp"):
+        try:
+            if now - p.stat().st_mtime > STALE_TEMP_S:
+                p.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
 def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: dict[str, Any]) -> tuple[Path, str]:
     """Write one cache entry: the payload ``<stem>.<sha16>.npz`` (``arrays``), then the manifest
     ``<stem>.json`` (``fields`` plus the payload's name, size and sha256), each atomically; the
@@ -230,6 +246,7 @@ def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: di
     for p in root.glob(f"{stem}.*.npz"):  # payloads the manifest no longer names
         if p.name != name:
             p.unlink(missing_ok=True)
+    remove_stale_temps(root, stem)
     return mpath, name
 
 
@@ -239,6 +256,7 @@ def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[
     (see write_entry), or why it is unusable: unreadable, not an object, a manifest field that
     differs from ``expected`` (field, wanted value, the reason given the value found), a bad
     payload name, an unreadable, truncated or corrupted payload, one that does not decode."""
+    remove_stale_temps(mpath.parent, stem)
     try:
         manifest = json.loads(mpath.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -269,8 +287,6 @@ def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[
 class ArtifactCache:
     """Artifacts on disk under ``root``, one entry per :func:`cache_key`."""
 
-    STALE_TEMP_S = 3600.0
-
     def __init__(self, root: str | Path):
         self.root = Path(root).expanduser()
 
@@ -283,18 +299,7 @@ class ArtifactCache:
         mpath, name = write_entry(self.root, key, artifacts_to_arrays(artifacts),
                                   {"format": CACHE_FORMAT, "key": key, "versions": versions(),
                                    "cell_hash": artifacts.cell_hash})
-        self._remove_stale_temps(key)
         return mpath
-
-    def _remove_stale_temps(self, key: str) -> None:
-        """Temp files of writers that died (older than STALE_TEMP_S)."""
-        now = time.time()
-        for p in self.root.glob(f".{key}.*.tmp"):
-            try:
-                if now - p.stat().st_mtime > self.STALE_TEMP_S:
-                    p.unlink(missing_ok=True)
-            except OSError:
-                pass
 
     def load(self, key: str) -> Artifacts | None:
         """The entry for ``key``, or None (miss, or a warning saying why it is unusable)."""
@@ -316,4 +321,4 @@ class ArtifactCache:
 
 
 __all__ = ["ArtifactCache", "CACHE_FORMAT", "artifacts_from_arrays", "artifacts_to_arrays",
-           "atomic_write", "cache_key", "read_entry", "versions", "write_entry"]
+           "atomic_write", "cache_key", "read_entry", "remove_stale_temps", "versions", "write_entry"]

@@ -46,6 +46,7 @@ from .expansion import Expander
 from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
+from .params import SEED_MAX
 from .request import (HELD_ANGLE_TOLERANCE, HELD_POSITION_TOLERANCE, PlanningRequest, RequestError,
                       away_from_home, checked_pose, limit_or_default, request_timeout,
                       start_configurations)
@@ -263,9 +264,9 @@ class Planner:
     def _check_start_state(self, req, start: Pose, holder: str = "") -> dict[str, np.ndarray]:
         """Every arm's start configuration (home unless the request gives it), checked (with an
         arm holding the object: by :meth:`_held_start`)."""
+        names, positions = getattr(req, "start_joint_names", None), getattr(req, "start_joint_positions", None)
         configs = start_configurations(self.wc, list(self.cell.arms), self.home,
-                                       getattr(req, "start_joint_names", ()) or (),
-                                       getattr(req, "start_joint_positions", ()) or ())
+                                       () if names is None else names, () if positions is None else positions)
         if not holder and away_from_home(configs, self.home) and not self.wc.state_valid(configs, start, None):
             raise RequestError("start_state", f"the arms are in collision there ({self._colliding()}); they must "
                                               f"be free of each other, the cell and the object")
@@ -279,6 +280,8 @@ class Planner:
 
     def plan(self, request: PlanningRequest) -> PlanResult:
         t0 = time.monotonic()
+        if not isinstance(request, PlanningRequest):
+            return PlanResult(Status.INVALID_REQUEST, f"request: expected a PlanningRequest, got {type(request).__name__}")
         try:
             return self._plan(request)
         except RequestError as exc:
@@ -303,10 +306,12 @@ class Planner:
             raise RequestError("method", f"unknown method {method!r} (expected one of {', '.join(METHODS)})")
         timeout = request_timeout("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
         tolerance = limit_or_default("goal_tolerance", getattr(req, "goal_tolerance", 0.0), self.cell.planner.goal_tolerance)
-        try:
-            seed = int(getattr(req, "seed", 0))
-        except (TypeError, ValueError):
-            raise RequestError("seed", f"expected an integer, got {req.seed!r}")
+        seed = getattr(req, "seed", 0)
+        if isinstance(seed, np.integer):
+            seed = int(seed)
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
+            # as the service's uint32: others would alias a seed in range (2**64 planned as 0)
+            raise RequestError("seed", f"must be an integer in [0, {SEED_MAX}], got {seed!r}")
         deadline = Deadline(timeout)
         holder = self._start_holder(req)
         start = self._check_pose("object_start", req.object_start, resting=not holder)

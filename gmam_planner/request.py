@@ -75,10 +75,10 @@ def limit_or_default(field: str, value, default: float, hi: float | None = None)
     Raises :class:`RequestError` (``field``) for a value that is not a finite number >= 0, or
     is above ``hi``.
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
+    if isinstance(value, (bool, str)) or not isinstance(value, (int, float, np.number)):
+        # float() would take True as 1 s and "5" as 5 s
         raise RequestError(field, f"expected a number, got {value!r}")
+    v = float(value)
     if not math.isfinite(v):
         raise RequestError(field, f"must be finite, got {v}")
     if v < 0:
@@ -107,6 +107,8 @@ def start_configurations(workcell, arms: Sequence[str], home: dict[str, np.ndarr
     column = {n: (a, j) for a in arms for j, n in enumerate(workcell.joint_names(a))}
     given: dict[str, dict[int, float]] = {}
     for name, value in zip(names, positions):
+        if not isinstance(name, str):
+            raise RequestError("start_state", f"joint name {name!r} is not a string")
         if name not in column:
             example = workcell.joint_names(arms[0])[0]
             raise RequestError("start_state", f"unknown joint {name!r} (joints are named like {example!r})")

@@ -214,3 +214,21 @@ def test_crash_mid_overwrite_keeps_old_entry(tmp_path, cell, block_at):
     ArtifactCache(root).save(key, old)
     kill_mid_save(root, key, block_at=block_at)
     assert_artifacts_equal(old, ArtifactCache(root).load(key))
+
+
+def test_temp_files_of_a_dead_writer_go_when_the_entry_is_next_read_or_written(tmp_path, cell):
+    from gmam_planner.cache import STALE_TEMP_S, read_entry, write_entry
+    root, key = tmp_path / "cache", cache_key(cell)
+    ArtifactCache(root).save(key, make_artifacts(1))
+    old = root / f".{key}.abcd.npz.x1.tmp"  # what a writer killed before its rename leaves
+    new = root / f".{key}.json.x2.tmp"  # perhaps a writer at work right now: kept
+    warm = root / ".warm-1.json.x3.tmp"  # the warm cache's entries, read and written the same way
+    for p in (old, new, warm):
+        p.write_bytes(b"partial")
+    os.utime(old, (time.time() - STALE_TEMP_S - 60,) * 2)
+    os.utime(warm, (time.time() - STALE_TEMP_S - 60,) * 2)
+    assert ArtifactCache(root).load(key) is not None  # an entry that is only ever loaded
+    assert not old.exists() and new.exists() and warm.exists()
+    write_entry(root, "warm-1", {"x": np.zeros(1)}, {})
+    assert not warm.exists()
+    assert not isinstance(read_entry(root / "warm-1.json", "warm-1", [], lambda z: z["x"]), str)

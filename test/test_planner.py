@@ -338,6 +338,7 @@ def test_bad_start_states_name_the_field(setup):
         ((left[:1] * 2, [0.1, 0.1]), "given twice"),
         ((left[:3], [0.1] * 3), "given 3 of its 7 joints"),
         ((left, [float("nan")] * 7), "not finite"),
+        ((np.array(left), np.full(7, np.nan)), "not finite"),  # numpy arrays as well as lists
         ((left, list(hi + 0.5)), "outside its limits"),
         ((left, list(q)), "in collision"),
     ]
@@ -515,9 +516,20 @@ def test_bad_requests_name_the_field(setup):
         (PlanningRequest(start, goal, timeout=-1.0), "timeout", ">= 0"),
         (PlanningRequest(start, goal, timeout=math.nan), "timeout", "finite"),
         (PlanningRequest(start, goal, timeout=1e9), "timeout", "must be <= 3600"),
+        (PlanningRequest(start, goal, timeout=True), "timeout", "expected a number"),
+        (PlanningRequest(start, goal, timeout="5"), "timeout", "expected a number"),
+        (PlanningRequest(start, goal, goal_tolerance=True), "goal_tolerance", "expected a number"),
+        (PlanningRequest(start, goal, seed=2 ** 64), "seed", "must be an integer in [0, 4294967295]"),
+        (PlanningRequest(start, goal, seed=-1), "seed", "must be an integer"),
+        (PlanningRequest(start, goal, seed=1.9), "seed", "must be an integer"),
+        (PlanningRequest(start, goal, seed=True), "seed", "must be an integer"),
+        (PlanningRequest(start, goal, seed=math.inf), "seed", "must be an integer"),
+        (PlanningRequest(start, goal, start_joint_names=[["baxter/left_s0"]], start_joint_positions=[0.0]),
+         "start_state", "is not a string"),
         (PlanningRequest(start, goal, goal_tolerance=-0.1), "goal_tolerance", ">= 0"),
         (PlanningRequest(None, goal), "object_start", "not a pose"),
     ]
+    assert planner.plan(None).message == "request: expected a PlanningRequest, got NoneType"
     for req, field, why in cases:
         result = planner.plan(req)
         assert result.status == Status.INVALID_REQUEST, (field, result.message)
