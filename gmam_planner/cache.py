@@ -32,6 +32,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .artifacts import ArmGrasp, Artifacts, Grasp, Handoff, Heuristic, Roadmap, StablePose
+from .cell import expand_path
 from .geometry import Pose
 
 log = logging.getLogger(__name__)
@@ -212,6 +213,12 @@ def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None
     _fsync_dir(path.parent)
 
 
+def cache_root(cell, cache_dir: str | Path | None = None) -> Path:
+    """The cache directory of ``cell`` (its artifacts and warm cache): ``cache_dir``, else the
+    cell's ``preprocessing.cache_dir``, ``~`` expanded."""
+    return expand_path(str(cache_dir) if cache_dir is not None else cell.preprocessing.cache_dir)
+
+
 STALE_TEMP_S = 3600.0  # a temp file this old belongs to a writer that died
 
 
@@ -321,4 +328,4 @@ class ArtifactCache:
 
 
 __all__ = ["ArtifactCache", "CACHE_FORMAT", "artifacts_from_arrays", "artifacts_to_arrays",
-           "atomic_write", "cache_key", "read_entry", "remove_stale_temps", "versions", "write_entry"]
+           "atomic_write", "cache_key", "cache_root", "read_entry", "remove_stale_temps", "versions", "write_entry"]

@@ -40,13 +40,13 @@ import numpy as np
 from . import warm_cache
 from .artifacts import Artifacts
 from .automaton import Automaton, build_automaton
-from .cache import cache_key
-from .cell import Cell, expand_path
+from .cache import cache_key, cache_root
+from .cell import Cell
 from .expansion import Expander
 from .geometry import Pose, quat_to_matrix
 from .online_transitions import OnlineExpander
 from .plan import METHODS, Plan, PlanStatistics, Trajectory
-from .params import SEED_MAX
+from .params import ParameterError, check_seed
 from .request import (HELD_ANGLE_TOLERANCE, HELD_POSITION_TOLERANCE, PlanningRequest, RequestError,
                       away_from_home, checked_pose, limit_or_default, request_timeout,
                       start_configurations)
@@ -114,7 +114,7 @@ class Planner:
     def warm_cache_dir(self, cache_dir: str | Path | None = None) -> Path:
         """Where the warm cache lives: ``cache_dir``, else the cell's ``preprocessing.cache_dir``
         (next to the preprocessing artifacts)."""
-        return expand_path(str(cache_dir) if cache_dir is not None else self.cell.preprocessing.cache_dir)
+        return cache_root(self.cell, cache_dir)
 
     def warm_cache_path(self, cache_dir: str | Path | None = None) -> Path:
         """The manifest of this planner's warm cache entry (it may not exist)."""
@@ -307,11 +307,10 @@ class Planner:
         timeout = request_timeout("timeout", getattr(req, "timeout", 0.0), self.cell.planner.timeout)
         tolerance = limit_or_default("goal_tolerance", getattr(req, "goal_tolerance", 0.0), self.cell.planner.goal_tolerance)
         seed = getattr(req, "seed", 0)
-        if isinstance(seed, np.integer):
-            seed = int(seed)
-        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
-            # as the service's uint32: others would alias a seed in range (2**64 planned as 0)
-            raise RequestError("seed", f"must be an integer in [0, {SEED_MAX}], got {seed!r}")
+        try:  # as the service's uint32: others would alias a seed in range (2**64 planned as 0)
+            seed = check_seed("seed", int(seed) if isinstance(seed, np.integer) else seed)
+        except ParameterError as exc:
+            raise RequestError("seed", f"{exc.reason}, got {seed!r}") from None
         deadline = Deadline(timeout)
         holder = self._start_holder(req)
         start = self._check_pose("object_start", req.object_start, resting=not holder)

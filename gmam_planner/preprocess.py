@@ -22,8 +22,8 @@ from typing import Callable
 import numpy as np
 
 from .artifacts import Artifacts
-from .cache import ArtifactCache, cache_key
-from .cell import Cell, expand_path
+from .cache import ArtifactCache, cache_key, cache_root
+from .cell import Cell
 from .process_pool import stop_now
 
 logger = logging.getLogger(__name__)
@@ -199,11 +199,6 @@ def build_roadmaps(cell: Cell, artifacts: Artifacts, jobs: int, bars: _Bars, wc=
 
 # ---- pipeline ------------------------------------------------------------------------------
 
-def cache_root(cell: Cell, cache_dir: str | Path | None = None) -> Path:
-    """The artifact cache's directory: ``cache_dir``, else the cell's ``preprocessing.cache_dir``."""
-    return expand_path(str(cache_dir)) if cache_dir is not None else expand_path(cell.preprocessing.cache_dir)
-
-
 def check_cache_dir(name: str, cell: Cell, cache_dir: str | Path | None = None) -> None:
     """Refuse, before minutes of work, a cache directory that cannot keep what preprocessing
     would compute (ParameterError naming ``name``); a read-only one that already holds the
@@ -300,4 +295,4 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
     return artifacts, report
 
 
-__all__ = ["Report", "build_roadmaps", "cache_root", "check_cache_dir", "preprocess", "roadmap_seeds"]
+__all__ = ["Report", "build_roadmaps", "check_cache_dir", "preprocess", "roadmap_seeds"]

@@ -14,8 +14,8 @@ import sys
 import numpy as np
 
 from .cell import Cell
-from .params import ParameterError
 from .geometry import Pose
+from .params import ParameterError
 from .primitives import make_context, sample_surface_pose, solve_grasps
 
 MAX_TRIES_PER_POSE = 200
