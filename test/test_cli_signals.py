@@ -131,3 +131,19 @@ def test_a_second_sigterm_during_the_clean_up_of_the_first_changes_nothing(tmp_p
     assert proc.returncode == 143, err
     assert "gmam preprocess: terminated" in err and "Traceback" not in err
     assert not list((tmp_path / "cache").glob("*.json"))  # nothing half-written is left as a result
+
+
+def test_sigterm_while_a_node_is_being_built_stops_it_without_a_traceback(ros_env):
+    # rclpy's handler shuts the context down, and the node's next create_subscription failed on
+    # it ("context is invalid"): a traceback in `gmam launch`'s output (seen in a fresh clone)
+    node = str(Path(sys.executable).parent / "planner_node")
+    for delay in (0.4, 0.6, 0.8, 1.0, 1.3, 1.6):  # one of them falls inside the construction
+        proc = subprocess.Popen([node, "--ros-args", "--params-file", str(CONFIG / "shelves.yaml")], env=ros_env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            time.sleep(delay)
+            proc.send_signal(signal.SIGTERM)
+            out, _ = proc.communicate(timeout=60.0)
+        finally:
+            _reap(proc)
+        assert "Traceback" not in out, (delay, out[-2000:])

@@ -44,6 +44,11 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # SIGTERM while the node is being built: rclpy's handler shuts the context down and the
+        # next create_subscription fails on it ("context is invalid"); that is a shutdown too
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
