@@ -12,12 +12,16 @@ The manifest is the commit point.  A save writes the payload under a new, conten
 file (temp file + fsync + ``os.replace``), then the manifest the same way, then removes the
 payloads of that key the manifest no longer names.  A crash at any point leaves either the
 previous entry or the new one, never a mix: a payload without a manifest is invisible.
+Writers hold an exclusive lock on the cache directory and readers a shared one, so one
+writer's clean-up cannot delete the payload another writer's manifest has just named.
 :meth:`ArtifactCache.load` returns None, with a warning that says why, for a manifest or
 payload that is unreadable, truncated, of another format, key or versions, or whose
 checksum does not match; the caller then rebuilds and saves over it.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import io
 import json
@@ -235,6 +239,26 @@ def remove_stale_temps(root: Path, stem: str) -> None:
             pass
 
 
+@contextlib.contextmanager
+def directory_lock(root: Path, exclusive: bool):
+    """``flock`` on the directory itself (no lock file to leave behind; the kernel drops it
+    when a holder dies).  Where the file system cannot lock (some network mounts), entries
+    are read and written unlocked, as before."""
+    try:
+        fd = os.open(root, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        except OSError:
+            pass
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
 def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: dict[str, Any]) -> tuple[Path, str]:
     """Write one cache entry: the payload ``<stem>.<sha16>.npz`` (``arrays``), then the manifest
     ``<stem>.json`` (``fields`` plus the payload's name, size and sha256), each atomically; the
@@ -244,16 +268,17 @@ def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: di
     payload = buf.getvalue()
     sha = hashlib.sha256(payload).hexdigest()
     name = f"{stem}.{sha[:16]}.npz"
-    atomic_write(root / name, lambda f: f.write(payload))
     manifest = {"created": time.time(), **fields,
                 "payload": name, "payload_sha256": sha, "payload_bytes": len(payload)}
     text = json.dumps(manifest, indent=1, sort_keys=True).encode()
     mpath = root / f"{stem}.json"
-    atomic_write(mpath, lambda f: f.write(text))
-    for p in root.glob(f"{stem}.*.npz"):  # payloads the manifest no longer names
-        if p.name != name:
-            p.unlink(missing_ok=True)
-    remove_stale_temps(root, stem)
+    with directory_lock(root, exclusive=True):
+        atomic_write(root / name, lambda f: f.write(payload))
+        atomic_write(mpath, lambda f: f.write(text))
+        for p in root.glob(f"{stem}.*.npz"):  # payloads the manifest no longer names
+            if p.name != name:
+                p.unlink(missing_ok=True)
+        remove_stale_temps(root, stem)
     return mpath, name
 
 
@@ -263,7 +288,20 @@ def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[
     (see write_entry), or why it is unusable: unreadable, not an object, a manifest field that
     differs from ``expected`` (field, wanted value, the reason given the value found), a bad
     payload name, an unreadable, truncated or corrupted payload, one that does not decode."""
-    remove_stale_temps(mpath.parent, stem)
+    with directory_lock(mpath.parent, exclusive=False):
+        remove_stale_temps(mpath.parent, stem)
+        got = _read_entry_bytes(mpath, stem, expected)
+    if isinstance(got, str):
+        return got
+    manifest, payload = got
+    try:
+        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
+            return manifest, decode(z)
+    except Exception as exc:  # noqa: BLE001 - malformed structure despite a matching checksum
+        return f"payload does not decode: {type(exc).__name__}: {exc}"
+
+
+def _read_entry_bytes(mpath: Path, stem: str, expected) -> tuple[dict, bytes] | str:
     try:
         manifest = json.loads(mpath.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -284,11 +322,7 @@ def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[
         return f"payload truncated: {len(payload)} bytes, manifest says {manifest.get('payload_bytes')}"
     if hashlib.sha256(payload).hexdigest() != manifest.get("payload_sha256"):
         return "payload checksum mismatch"
-    try:
-        with np.load(io.BytesIO(payload), allow_pickle=False) as z:
-            return manifest, decode(z)
-    except Exception as exc:  # noqa: BLE001 - malformed structure despite a matching checksum
-        return f"payload does not decode: {type(exc).__name__}: {exc}"
+    return manifest, payload
 
 
 class ArtifactCache:
@@ -328,4 +362,4 @@ class ArtifactCache:
 
 
 __all__ = ["ArtifactCache", "CACHE_FORMAT", "artifacts_from_arrays", "artifacts_to_arrays",
-           "atomic_write", "cache_key", "cache_root", "read_entry", "remove_stale_temps", "versions", "write_entry"]
+           "atomic_write", "cache_key", "cache_root", "directory_lock", "read_entry", "remove_stale_temps", "versions", "write_entry"]

@@ -6,7 +6,9 @@ caught here and reported with the way to write an empty list.
 A node reads its cell once, at start-up.  Setting one of its cell parameters later (``ros2
 param set``) is refused with the reason, unless the node lets that parameter change at run time
 (:func:`watch_cell_parameters`): then the new value is checked as the file's would be, and
-refused naming the parameter when it is invalid.
+refused naming the parameter when it is invalid.  The nodes accept undeclared names
+(``allow_undeclared_parameters``) only so that this check sees them too: rclpy's own refusal
+of an undeclared name reads "Invalid access to undeclared parameter(s): []", naming nothing.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from .cell import Cell, cell_from_params
+from .cell import ROS_OWNED, ROS_OWNED_PREFIXES, Cell, cell_from_params, check_names
 from .params import EMPTY_LIST_HINT, ParameterError
 
 # Descriptions of the automaton parameters (every other cell parameter is "cell parameter").
@@ -55,6 +57,9 @@ def watch_cell_parameters(node: Node, flat: dict[str, Any], dynamic: Iterable[st
     dynamic = tuple(dynamic)
 
     def on_set(params: list[Parameter]) -> SetParametersResult:
+        undeclared = [p for p in params if not node.has_parameter(p.name)]
+        if undeclared:
+            return SetParametersResult(successful=False, reason=_undeclared_reason(undeclared[0], flat))
         changed = {p.name: p for p in params if p.name in flat or p.name in dynamic}
         fixed = [name for name in changed if name not in dynamic]
         if fixed:
@@ -77,6 +82,20 @@ def watch_cell_parameters(node: Node, flat: dict[str, Any], dynamic: Iterable[st
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(on_set)
+
+
+def _undeclared_reason(param: Parameter, flat: dict[str, Any]) -> str:
+    """Why a name the node did not declare cannot be set: a misspelt or unknown name is named as
+    the cell file's check names it; a cell parameter the file leaves out is read at start-up."""
+    listed = tuple(tuple(v for v in flat.get(key) or () if v) for key in ("arms", "robots", "obstacles"))
+    try:
+        check_names({param.name: _value(param)}, *listed)
+    except ParameterError as exc:
+        return str(exc)
+    if param.name in ROS_OWNED or param.name.startswith(ROS_OWNED_PREFIXES):
+        return f"{param.name}: not declared on this node"
+    return (f"{param.name}: not in the cell file, so the node has its default since start-up; "
+            "set it in the file and restart the node to change it")
 
 
 def load_node_cell(node: Node, require_geometry: bool = False, runtime: Iterable[str] = (),

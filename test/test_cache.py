@@ -179,17 +179,22 @@ CHILD = textwrap.dedent("""
 """)
 
 
+def wait_for(flag: Path, proc: subprocess.Popen) -> None:
+    """Until the child process ``proc`` creates ``flag``."""
+    deadline = time.time() + 60
+    while not flag.exists():
+        assert proc.poll() is None, f"child exited before creating {flag.name}"
+        assert time.time() < deadline
+        time.sleep(0.02)
+
+
 def kill_mid_save(root: Path, key: str, block_at: int) -> None:
     script = root.parent / "child.py"
     script.write_text(CHILD.format(test_dir=str(Path(__file__).parent)))
     root.mkdir(exist_ok=True)
     proc = subprocess.Popen([sys.executable, str(script), str(block_at), str(root), key])
     try:
-        deadline = time.time() + 60
-        while not (root / "BLOCKED").exists():
-            assert proc.poll() is None, "child exited before blocking"
-            assert time.time() < deadline
-            time.sleep(0.05)
+        wait_for(root / "BLOCKED", proc)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
@@ -232,3 +237,39 @@ def test_temp_files_of_a_dead_writer_go_when_the_entry_is_next_read_or_written(t
     write_entry(root, "warm-1", {"x": np.zeros(1)}, {})
     assert not warm.exists()
     assert not isinstance(read_entry(root / "warm-1.json", "warm-1", [], lambda z: z["x"]), str)
+
+
+PAUSING_WRITER = textwrap.dedent("""
+    import os, sys, time
+    sys.path.insert(0, {test_dir!r})
+    from test_cache import make_artifacts
+    from gmam_planner.cache import ArtifactCache
+    real_fsync, calls = os.fsync, [0]
+    def fsync(fd):
+        calls[0] += 1
+        if calls[0] == 4:  # the manifest is in place; its writer has not yet cleaned up
+            open(os.path.join(sys.argv[1], "PAUSED"), "w").close()
+            time.sleep(2.0)
+        real_fsync(fd)
+    os.fsync = fsync
+    ArtifactCache(sys.argv[1]).save(sys.argv[2], make_artifacts(5))
+""")
+
+
+def test_two_writers_of_one_entry_leave_a_readable_entry(tmp_path, cell):
+    # Writer A has committed its manifest and is about to delete the payloads it does not
+    # name when writer B saves other artifacts: unless B waits, A deletes B's payload and
+    # leaves a manifest naming a file that is gone.
+    root, key = tmp_path / "cache", cache_key(cell)
+    root.mkdir()
+    script = tmp_path / "writer.py"
+    script.write_text(PAUSING_WRITER.format(test_dir=str(Path(__file__).parent)))
+    proc = subprocess.Popen([sys.executable, str(script), str(root), key])
+    try:
+        wait_for(root / "PAUSED", proc)
+        b = make_artifacts(6)
+        ArtifactCache(root).save(key, b)  # waits for A to finish
+    finally:
+        assert proc.wait(timeout=60) == 0
+    assert_artifacts_equal(b, ArtifactCache(root).load(key))
+    assert len(list(root.glob(f"{key}.*.npz"))) == 1

@@ -213,7 +213,8 @@ def test_the_service_bags_pass_gmam_check(session):
 def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(session):
     """`ros2 param set` on the running nodes: planner.gripper_time takes effect at the next
     query; an invalid value, a start-up parameter of the planner and one of the preprocessing
-    node are refused with a reason naming the parameter."""
+    node, one the cell file leaves out and a misspelt or unlisted one are refused with a reason
+    naming the parameter."""
     results = session[5]
     params = results["params"]
     assert params["gripper"] == {"ok": True, "reason": ""}, params
@@ -226,6 +227,12 @@ def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(sessi
     for key, name in (("fixed", "object.size"), ("preprocessing", "preprocessing.seed")):
         assert params[key]["ok"] is False
         assert params[key]["reason"].startswith(f"{name}: read from the cell file at start-up"), params[key]
+    for key, fragment in (
+            ("left_out", "planner.check_resolution: not in the cell file, so the node has its default since start-up"),
+            ("misspelt", "parameter 'planner.timeot' = 5.0: unknown parameter (did you mean 'planner.timeout'?)"),
+            ("not_listed", "parameter 'obstacle.crate.size' = [0.1, 0.1, 0.1]: unknown parameter: 'crate' is not "
+                           "listed in 'obstacles'")):
+        assert params[key]["ok"] is False and fragment in params[key]["reason"], params[key]
     after = results["after_params"]
     assert after["success"] and after["waits"]
     assert after["waits"] == pytest.approx([0.6] * len(after["waits"]), abs=1e-6)

@@ -19,7 +19,7 @@ GET_AUTOMATON_SERVICE = "/gmam/get_automaton"
 
 class GraphNode(Node):
     def __init__(self) -> None:
-        super().__init__("graph_node")
+        super().__init__("graph_node", allow_undeclared_parameters=True)  # see ros_params
         cell = load_node_cell(self)
         self.automaton = build_automaton(cell.arms, cell.k, cell.sig_s, cell.sig_h)
         self._msg = automaton_to_msg(self.automaton)

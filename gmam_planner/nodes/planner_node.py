@@ -54,7 +54,7 @@ _MALFORMED = (ValueError, KeyError, IndexError, TypeError, AttributeError)
 
 class PlannerNode(Node):
     def __init__(self) -> None:
-        super().__init__("planner_node")
+        super().__init__("planner_node", allow_undeclared_parameters=True)  # see ros_params
         self.cell = load_node_cell(self, require_geometry=True, runtime=RUNTIME_PARAMETERS, apply=self._reconfigure)
         self.workcell = Workcell(self.cell)
         self.bag_dir = Path(self.cell.planner.bag_dir).expanduser()

@@ -26,7 +26,7 @@ HEURISTIC_TOPIC = "/gmam/heuristic"
 
 class PreprocessingNode(Node):
     def __init__(self) -> None:
-        super().__init__("preprocessing_node")
+        super().__init__("preprocessing_node", allow_undeclared_parameters=True)  # see ros_params
         cell = load_node_cell(self, require_geometry=True)
         log = self.get_logger()
         self._pubs = (

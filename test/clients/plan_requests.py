@@ -121,7 +121,11 @@ def main() -> int:
                          # each once crashed the node: a home pathlib cannot find, a plan of days
                          "bad_bag_dir": set_parameter(node, "planner_node", "planner.bag_dir", "~nosuchuser/bags"),
                          "empty_bag_dir": set_parameter(node, "planner_node", "planner.bag_dir", ""),
-                         "tiny_scaling": set_parameter(node, "planner_node", "planner.velocity_scaling", 1e-9)}
+                         "tiny_scaling": set_parameter(node, "planner_node", "planner.velocity_scaling", 1e-9),
+                         # names the node never declared: rclpy's own refusal named none
+                         "left_out": set_parameter(node, "planner_node", "planner.check_resolution", 0.002),
+                         "misspelt": set_parameter(node, "planner_node", "planner.timeot", 5.0),
+                         "not_listed": set_parameter(node, "graph_node", "obstacle.crate.size", [0.1, 0.1, 0.1])}
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
     tr = plan_from_response(res).trajectory if res.success else None
     results["after_params"] = {"success": res.success, "waits": [] if tr is None else [
