@@ -19,11 +19,10 @@ being from 2025; with ``restamp=False`` the recorded bytes go out untouched.
 :func:`render_bag` draws the recorded joint states (and the object) in the pybullet workcell
 of a cell and writes an animated GIF (Pillow) or numbered PNG frames.
 
-Both are also reachable as ``python -m gmam_planner.replay {replay,render} BAG ...``.
+From a shell, both are ``gmam replay`` (``gmam_planner/commands/replay_cmd.py``).
 """
 from __future__ import annotations
 
-import argparse
 import importlib
 import os
 import shutil
@@ -31,7 +30,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable
 
 import numpy as np
 
@@ -43,6 +42,10 @@ if TYPE_CHECKING:
     from .workcell import Workcell
 
 OBJECT_POSE_TOPIC = "/gmam/object_pose"
+
+
+class UnknownTopicError(ValueError):
+    """``topics`` or ``wait_topics`` names a topic the bag does not replay."""
 
 
 def _message_class(msgtype: str):
@@ -96,7 +99,7 @@ def _qos_of(connection):
 
 
 def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restamp: bool = True,
-               wait_for_subscribers: float = 0.0, wait_topics: Iterable[str] = ("/joint_states",),
+               wait_for_subscribers: float = 0.0, wait_topics: Iterable[str] | None = None,
                topics: Iterable[str] | None = None, linger: float = 0.0,
                stop: threading.Event | None = None) -> dict[str, int]:
     """Publish the bag's messages with their recorded spacing divided by ``rate``.
@@ -104,8 +107,10 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
     ``node``: an rclpy node to publish from (its context must be initialised); without one, a
     node ``gmam_replay`` is made in a private context and destroyed at the end.
     ``wait_for_subscribers``: wait up to that many seconds until every topic of ``wait_topics``
-    has a subscriber (DDS discovery takes a moment; without it the first messages may reach
-    nobody).  ``topics``: replay only these.  ``linger``: keep the node (and so the transient
+    (default ``/joint_states``, or every replayed topic when it is not replayed) has a subscriber
+    (DDS discovery takes a moment; without it the first messages may reach nobody), then replay
+    anyway.  ``topics``: replay only these.  A topic of either that this bag does not replay
+    raises :class:`UnknownTopicError`.  ``linger``: keep the node (and so the transient
     local descriptions) alive that long after the last message.  ``stop``: an Event that ends
     the replay early.  ``rate=float('inf')`` publishes as fast as possible.  Returns the count
     of messages published per topic.
@@ -134,6 +139,11 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
             publishers, classes, skipped, outdated = {}, {}, [], []
             recorded = {}  # connection id -> deserializer with the bag's older definition
             tf_conn = []
+            replayable = {OBJECT_POSE_TOPIC if c.topic == _bag.TOPIC_TF else c.topic for c in reader.connections
+                          if c.topic == _bag.TOPIC_TF or _message_class(c.msgtype) is not None}
+            if wanted is not None and not wanted <= replayable:
+                raise UnknownTopicError(f"topics: {', '.join(sorted(wanted - replayable))} not replayed from "
+                                        f"this bag (it replays {', '.join(sorted(replayable))})")
             for conn in reader.connections:
                 if wanted is not None and conn.topic not in wanted and not (
                         conn.topic == _bag.TOPIC_TF and OBJECT_POSE_TOPIC in wanted):
@@ -162,11 +172,23 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
                 node.get_logger().info(f"recorded with an older message definition: {', '.join(sorted(outdated))} "
                                        "(published as today's, the fields it lacks at their defaults)")
 
+            if wait_topics is None:
+                wait_topics = ["/joint_states"] if "/joint_states" in publishers else sorted(publishers)
+            unknown = sorted(set(wait_topics) - set(publishers)) if wait_for_subscribers > 0 else []
+            if unknown:
+                raise UnknownTopicError(f"wait_topics: {', '.join(unknown)} not replayed "
+                                        f"(the replay publishes {', '.join(sorted(publishers))})")
             deadline = time.monotonic() + wait_for_subscribers
+            unheard = []
             for topic in wait_topics if wait_for_subscribers > 0 else ():
-                pub = publishers.get(topic)
-                while pub is not None and pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                pub = publishers[topic]
+                while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
                     time.sleep(0.01)
+                if pub.get_subscription_count() == 0:
+                    unheard.append(topic)
+            if unheard:
+                node.get_logger().warning(f"no subscriber on {', '.join(unheard)} after {wait_for_subscribers:g} s: "
+                                          "replaying anyway")
 
             conns = [c for c in reader.connections if c.id in classes] + tf_conn
             stamped = {cid for cid, cls in classes.items() if "header" in cls.get_fields_and_field_types()}
@@ -222,6 +244,8 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
                 stop.wait(linger)
             else:
                 time.sleep(linger)
+    except UnknownTopicError:
+        raise  # a ValueError, but the caller's mistake, not the bag's damage
     except ReaderError as exc:  # missing or damaged files: say which bag
         raise _bag.BagError(f"{path}: {exc}") from exc
     except _bag.DAMAGE_ERRORS as exc:
@@ -341,34 +365,4 @@ def _write_frames(out: Path, frames) -> None:
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m gmam_planner.replay", description=__doc__.split("\n\n")[0])
-    sub = ap.add_subparsers(dest="command", required=True)
-    rp = sub.add_parser("replay", help="republish a plan bag on ROS topics")
-    rp.add_argument("bag", type=Path)
-    rp.add_argument("--rate", type=float, default=1.0)
-    rp.add_argument("--wait", type=float, default=2.0, help="seconds to wait for a /joint_states subscriber")
-    rp.add_argument("--linger", type=float, default=2.0)
-    rp.add_argument("--no-restamp", action="store_true")
-    rr = sub.add_parser("render", help="render a plan bag to a GIF or PNG frames")
-    rr.add_argument("bag", type=Path)
-    rr.add_argument("out", type=Path)
-    rr.add_argument("--cell", type=Path, required=True, help="the cell's parameters file")
-    rr.add_argument("--fps", type=float, default=10.0)
-    rr.add_argument("--size", type=int, nargs=2, default=(480, 360), metavar=("W", "H"))
-    args = ap.parse_args(argv)
-    if args.command == "replay":
-        counts = replay_bag(args.bag, rate=args.rate, restamp=not args.no_restamp,
-                            wait_for_subscribers=args.wait, linger=args.linger)
-        print(", ".join(f"{t}: {n}" for t, n in sorted(counts.items())))
-    else:
-        from .cell import load_cell
-        print(render_bag(args.bag, args.out, load_cell(args.cell, require_geometry=True), args.fps, *args.size))
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
-
-
-__all__ = ["OBJECT_POSE_TOPIC", "CellMismatchError", "bag_samples", "main", "render_bag", "replay_bag"]
+__all__ = ["OBJECT_POSE_TOPIC", "CellMismatchError", "UnknownTopicError", "bag_samples", "render_bag", "replay_bag"]

@@ -334,12 +334,11 @@ SUBSCRIBER = textwrap.dedent("""
 """)
 
 
-def test_replay_to_subscriber_in_another_process(written, monkeypatch):
+def _replay_to_subscriber(replay, monkeypatch) -> tuple[dict, float]:
+    """Start SUBSCRIBER in another process on a private domain, run ``replay()``, and return
+    what the subscriber received and how long ``replay()`` took."""
     pytest.importorskip("rclpy")
     pytest.importorskip("gmam_msgs.msg")
-    from gmam_planner.replay import replay_bag
-
-    _, path, plan = written
     env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 100), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
         monkeypatch.setenv(k, env[k])
@@ -347,17 +346,26 @@ def test_replay_to_subscriber_in_another_process(written, monkeypatch):
     try:
         assert proc.stdout.readline().strip() == "READY"
         t0 = time.monotonic()
-        # wait for both topics the subscriber checks from their first message on: DDS matches each
-        # topic on its own, and the first transition goes out with the first joint state
-        counts = replay_bag(path, rate=1.0, wait_for_subscribers=10.0, linger=0.3,
-                            wait_topics=("/joint_states", "/gmam/transitions"))
+        replay()
         replay_time = time.monotonic() - t0
         out, _ = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait(5)
-    got = json.loads(out.strip().splitlines()[-1])
+    return json.loads(out.strip().splitlines()[-1]), replay_time
+
+
+def test_replay_to_subscriber_in_another_process(written, monkeypatch):
+    from gmam_planner.replay import replay_bag
+
+    _, path, plan = written
+    counts = {}
+    # wait for both topics the subscriber checks from their first message on: DDS matches each
+    # topic on its own, and the first transition goes out with the first joint state
+    got, replay_time = _replay_to_subscriber(lambda: counts.update(replay_bag(
+        path, rate=1.0, wait_for_subscribers=10.0, linger=0.3, wait_topics=("/joint_states", "/gmam/transitions"))),
+        monkeypatch)
     assert counts["/joint_states"] == 27 and counts["/gmam/object_pose"] == 27
     assert "/tf" not in counts and counts["/robot_description"] == 1
     js = got["js"]
@@ -379,6 +387,28 @@ def test_replay_to_subscriber_in_another_process(written, monkeypatch):
     # the second transition arrives about its start time (0.6 s) after the first
     dt = got["transitions"][1][0] - got["transitions"][0][0]
     assert 0.3 < dt < 1.0, dt
+
+
+def test_gmam_replay_waits_for_the_subscriber_and_misses_nothing(written, monkeypatch, capsys):
+    from gmam_planner.cli import main
+
+    _, path, _ = written
+    argv = ["replay", str(path), "--wait", "10", "--wait-for", "/joint_states", "/gmam/transitions",
+            "--linger", "0.3", "--topics", "/joint_states", "/gmam/transitions"]
+    got, _ = _replay_to_subscriber(lambda: main(argv), monkeypatch)
+    assert len(got["js"]) == 27 and [k for _, k in got["transitions"]] == ["move", "transfer"]
+    assert got["pose"] == 0 and got["desc"] == []  # not in --topics
+    assert capsys.readouterr().out.strip() == "replayed /gmam/transitions: 2, /joint_states: 27"
+
+
+def test_replay_names_topics_the_bag_does_not_hold(written):
+    pytest.importorskip("rclpy")
+    from gmam_planner.replay import UnknownTopicError, replay_bag
+    with pytest.raises(UnknownTopicError, match=r"topics: /jointstates not replayed from this bag \(it replays "
+                                                r"/baxter_a/joint_states, .*/gmam/object_pose, "):
+        replay_bag(written[1], topics=["/joint_states", "/jointstates"])
+    with pytest.raises(UnknownTopicError, match="wait_topics: /joint_states not replayed"):
+        replay_bag(written[1], topics=["/gmam/request"], wait_for_subscribers=1.0, wait_topics=["/joint_states"])
 
 
 def test_replay_rejects_bad_rate(written):

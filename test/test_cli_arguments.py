@@ -79,6 +79,11 @@ def test_rendering_a_bag_in_another_cell_names_the_cell_file(tmp_path, capsys):
     (["automaton", "--arms", "3", "--k", "1", "--plot", "g.xyz"], "parameter '--plot' = 'g.xyz': must name a .png file"),
     (["automaton", "--fig7", "fig7"], "parameter '--fig7' = 'fig7': must name a .png file"),
     (["replay", str(OLD_BAG), "--rate", "nan"], "parameter '--rate' = nan: must be > 0"),
+    (["replay", str(OLD_BAG), "--wait", "nan"], "parameter '--wait' = nan: must be a finite number of seconds >= 0"),
+    (["replay", str(OLD_BAG), "--linger", "-1"], "parameter '--linger' = -1.0: must be a finite number of seconds"),
+    (["replay", str(OLD_BAG), "--topics", "/joint_states", "/tf"],
+     "parameter '--topics' = '/joint_states /tf': /tf not replayed from this bag (it replays /baxter_a/joint_states"),
+    (["replay", str(OLD_BAG), "--wait-for", "/gmam/plan"], "parameter '--wait-for' = '/gmam/plan': /gmam/plan not replayed"),
     (["demo", "--params", SHELVES, "--seed", "-1"], "parameter '--seed' = -1"),  # before any node starts
     (["demo", "--params", SHELVES, "--timeout", "nan"], "parameter '--timeout' = nan"),
 ])

@@ -14,6 +14,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE", help="the cell parameters file the bag was planned in (needed for --render)")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor")
     p.add_argument("--fps", type=int, default=10, help="frames per second of the animation")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="republish only these topics")
+    p.add_argument("--wait", type=float, default=2.0, metavar="SECONDS",
+                   help="wait up to SECONDS for a subscriber on each --wait-for topic, then replay anyway (default 2)")
+    p.add_argument("--wait-for", nargs="+", metavar="TOPIC",
+                   help="the topics --wait waits for (default /joint_states, or every replayed topic without it)")
+    p.add_argument("--linger", type=float, default=1.0, metavar="SECONDS",
+                   help="keep publishing the transient-local robot descriptions SECONDS after the last message (default 1)")
+    p.add_argument("--no-restamp", action="store_true",
+                   help="publish the recorded header stamps, not the replaying clock's")
 
 
 def bad_bag(bag: Path, exc: Exception) -> ParameterError:
@@ -34,6 +43,9 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--rate", args.rate, "must be > 0")
     if args.fps < 1:
         raise ParameterError("--fps", args.fps, "must be >= 1")
+    for option, seconds in (("--wait", args.wait), ("--linger", args.linger)):
+        if not 0 <= seconds < float("inf"):
+            raise ParameterError(option, seconds, "must be a finite number of seconds >= 0")
     from ..bag import BagError
     if args.render:
         from ..cell import load_cell
@@ -51,10 +63,15 @@ def run(args: argparse.Namespace) -> int:
             raise bad_bag(bag, exc) from None
         print(f"wrote {args.render}")
         return 0
-    from ..replay import replay_bag
+    from ..replay import UnknownTopicError, replay_bag
     try:
-        counts = replay_bag(bag, rate=args.rate)
+        counts = replay_bag(bag, rate=args.rate, restamp=not args.no_restamp, topics=args.topics,
+                            wait_for_subscribers=args.wait, wait_topics=args.wait_for, linger=args.linger)
     except BagError as exc:
         raise bad_bag(bag, exc) from None
+    except UnknownTopicError as exc:
+        option = "--topics" if str(exc).startswith("topics:") else "--wait-for"
+        given = args.topics if option == "--topics" else args.wait_for
+        raise ParameterError(option, " ".join(given), str(exc).split(": ", 1)[1]) from None
     print("replayed " + ", ".join(f"{topic}: {n}" for topic, n in sorted(counts.items())))
     return 0
