@@ -45,7 +45,12 @@ OBJECT_POSE_TOPIC = "/gmam/object_pose"
 
 
 class UnknownTopicError(ValueError):
-    """``topics`` or ``wait_topics`` names a topic the bag does not replay."""
+    """``topics`` or ``wait_topics`` (``argument``) names topics the replay does not publish."""
+
+    def __init__(self, argument: str, unknown: Iterable[str], replayed: Iterable[str]):
+        self.argument, self.unknown = argument, sorted(unknown)
+        self.reason = f"{', '.join(self.unknown)} not replayed from this bag (it replays {', '.join(sorted(replayed))})"
+        super().__init__(f"{argument}: {self.reason}")
 
 
 def _message_class(msgtype: str):
@@ -142,8 +147,7 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
             replayable = {OBJECT_POSE_TOPIC if c.topic == _bag.TOPIC_TF else c.topic for c in reader.connections
                           if c.topic == _bag.TOPIC_TF or _message_class(c.msgtype) is not None}
             if wanted is not None and not wanted <= replayable:
-                raise UnknownTopicError(f"topics: {', '.join(sorted(wanted - replayable))} not replayed from "
-                                        f"this bag (it replays {', '.join(sorted(replayable))})")
+                raise UnknownTopicError("topics", wanted - replayable, replayable)
             for conn in reader.connections:
                 if wanted is not None and conn.topic not in wanted and not (
                         conn.topic == _bag.TOPIC_TF and OBJECT_POSE_TOPIC in wanted):
@@ -176,8 +180,7 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
                 wait_topics = ["/joint_states"] if "/joint_states" in publishers else sorted(publishers)
             unknown = sorted(set(wait_topics) - set(publishers)) if wait_for_subscribers > 0 else []
             if unknown:
-                raise UnknownTopicError(f"wait_topics: {', '.join(unknown)} not replayed "
-                                        f"(the replay publishes {', '.join(sorted(publishers))})")
+                raise UnknownTopicError("wait_topics", unknown, publishers)
             deadline = time.monotonic() + wait_for_subscribers
             unheard = []
             for topic in wait_topics if wait_for_subscribers > 0 else ():

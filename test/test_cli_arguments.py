@@ -83,7 +83,7 @@ def test_rendering_a_bag_in_another_cell_names_the_cell_file(tmp_path, capsys):
     (["replay", str(OLD_BAG), "--linger", "-1"], "parameter '--linger' = -1.0: must be a finite number of seconds"),
     (["replay", str(OLD_BAG), "--topics", "/joint_states", "/tf"],
      "parameter '--topics' = '/joint_states /tf': /tf not replayed from this bag (it replays /baxter_a/joint_states"),
-    (["replay", str(OLD_BAG), "--wait-for", "/gmam/plan"], "parameter '--wait-for' = '/gmam/plan': /gmam/plan not replayed"),
+    (["replay", str(OLD_BAG), "--wait-for", "/gmam/plan"], "parameter '--wait-for' = '/gmam/plan': /gmam/plan not replayed from this bag"),
     (["demo", "--params", SHELVES, "--seed", "-1"], "parameter '--seed' = -1"),  # before any node starts
     (["demo", "--params", SHELVES, "--timeout", "nan"], "parameter '--timeout' = nan"),
 ])

@@ -70,8 +70,7 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         raise bad_bag(bag, exc) from None
     except UnknownTopicError as exc:
-        option = "--topics" if str(exc).startswith("topics:") else "--wait-for"
-        given = args.topics if option == "--topics" else args.wait_for
-        raise ParameterError(option, " ".join(given), str(exc).split(": ", 1)[1]) from None
+        option, given = ("--topics", args.topics) if exc.argument == "topics" else ("--wait-for", args.wait_for)
+        raise ParameterError(option, " ".join(given), exc.reason) from None
     print("replayed " + ", ".join(f"{topic}: {n}" for topic, n in sorted(counts.items())))
     return 0
