@@ -51,7 +51,9 @@ def _canonical(x: float, y: float, z: float, w: float) -> np.ndarray:
 
 
 def yaw_quat(yaw: float) -> np.ndarray:
-    return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+    # math, not numpy: numpy's sin/cos take CPU-specific SIMD paths (AVX-512) whose last bits
+    # differ from libm's, and a plan should not depend on the CPU that made it
+    return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
 
 
 @dataclass(frozen=True)

@@ -208,7 +208,7 @@ def sample_surface_pose(box: Box, obj_size: Sequence[float], rng: np.random.Gene
         if np.any(room < 0):
             return None
     local = rng.uniform(-room, room)
-    c, s = np.cos(box.yaw), np.sin(box.yaw)
+    c, s = math.cos(box.yaw), math.sin(box.yaw)  # libm: see yaw_quat
     xy = np.asarray(box.position[:2]) + np.array([c * local[0] - s * local[1], s * local[0] + c * local[1]])
     z = box.top + half[2] + STABLE_CLEARANCE
     return Pose(np.array([xy[0], xy[1], z]), yaw_quat(float(rng.uniform(-np.pi, np.pi))))
@@ -298,8 +298,8 @@ def _shared_stable_poses(ctx: _Context, found: list[StablePose], sets: list[ArmS
 def _random_tilt(rng: np.random.Generator) -> np.ndarray:
     """Upright, or lying on one of its sides, at a random yaw."""
     tilts = [np.eye(3),
-             quat_to_matrix(np.array([np.sin(np.pi / 4), 0, 0, np.cos(np.pi / 4)])),
-             quat_to_matrix(np.array([0, np.sin(np.pi / 4), 0, np.cos(np.pi / 4)]))]
+             quat_to_matrix(np.array([math.sin(math.pi / 4), 0, 0, math.cos(math.pi / 4)])),
+             quat_to_matrix(np.array([0, math.sin(math.pi / 4), 0, math.cos(math.pi / 4)]))]
     m = quat_to_matrix(yaw_quat(float(rng.uniform(-np.pi, np.pi)))) @ tilts[int(rng.integers(3))]
     return matrix_to_quat(m)
 
@@ -313,7 +313,7 @@ def sample_handoff_pose(ctx: _Context, arms: Sequence[str], rng: np.random.Gener
     fronts = []  # (base xy, forward unit vector) of every robot involved
     for name in dict.fromkeys(ctx.cell.arm_bindings[a].robot for a in arms):
         x, y, _, yaw = robots[name].base
-        fronts.append((np.array([x, y]), np.array([np.cos(yaw), np.sin(yaw)])))
+        fronts.append((np.array([x, y]), np.array([math.cos(yaw), math.sin(yaw)])))
     for _ in range(tries):
         p = centre + rng.uniform([-0.8, -0.8, -0.45], [0.8, 0.8, 0.25])
         d = np.linalg.norm(sh - p, axis=1)

@@ -27,3 +27,11 @@ def test_angle_is_zero_between_a_pose_and_itself_or_its_negated_quaternion():
 def test_angle_of_a_half_turn_is_pi():
     a, b = Pose(np.zeros(3), yaw_quat(0.0)), Pose(np.zeros(3), yaw_quat(math.pi))
     assert math.isclose(a.angle(b), math.pi, abs_tol=1e-12)
+
+
+def test_yaw_quaternions_are_libms_sines_on_every_cpu():
+    # numpy's sin/cos take CPU-specific SIMD paths (AVX-512) that differ from libm in the last
+    # bit, and a last bit can change a plan: stable poses' yaws go through libm
+    for yaw in np.random.default_rng(0).uniform(-math.pi, math.pi, 1000):
+        q = yaw_quat(float(yaw))
+        assert (q[2], q[3]) == (math.sin(yaw / 2), math.cos(yaw / 2))
