@@ -486,8 +486,11 @@ def test_timeout_returns_promptly(setup):
         elapsed = time.monotonic() - t0
         assert result.status == Status.TIMEOUT, result.message
         assert elapsed < 1.5
-        # what it tried by then: "... transitions tried, ... failed", or that it could try none
-        assert "tried" in result.message.split("; ", 1)[1], result.message
+        # what it tried by then: "... transitions tried, ... failed", or that it could try none;
+        # on a slow or busy machine the 0.3 s can all go to the query poses' grasps (IK)
+        # before any search step, and the message says that instead
+        _, _, tried = result.message.partition("; ")
+        assert "tried" in tried or result.message == "timed out before the search started", result.message
         assert result.statistics is not None and result.statistics.search_time > 0.0
 
 
