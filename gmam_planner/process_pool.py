@@ -13,10 +13,10 @@ MANAGER_JOIN_S = 5.0  # bound on the wait for the pool's manager thread (it take
 
 
 def stop_now(pool: ProcessPoolExecutor) -> None:
-    """Terminate ``pool``'s processes and cancel its queued work, without waiting for either.
+    """Terminate ``pool``'s processes and cancel its queued work, without waiting for the work.
 
-    It does wait, briefly, for the pool's manager thread, which ends moments after its
-    processes: on CPython 3.11, interpreter exit writes to that thread's wake-up pipe
+    It does wait, briefly, for the pool's manager thread, which ends moments after the
+    terminated processes: on CPython 3.11, interpreter exit writes to that thread's wake-up pipe
     unlocked, and a thread still closing the pipe then makes the exit print "Exception
     ignored ... OSError: [Errno 9] Bad file descriptor" after the command's last line (seen
     once in a SIGTERM test under the full suite)."""

@@ -144,15 +144,16 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
             publishers, classes, skipped, outdated = {}, {}, [], []
             recorded = {}  # connection id -> deserializer with the bag's older definition
             tf_conn = []
+            class_of = {c.id: _message_class(c.msgtype) for c in reader.connections}  # None: no package
             replayable = {OBJECT_POSE_TOPIC if c.topic == _bag.TOPIC_TF else c.topic for c in reader.connections
-                          if c.topic == _bag.TOPIC_TF or _message_class(c.msgtype) is not None}
+                          if c.topic == _bag.TOPIC_TF or class_of[c.id] is not None}
             if wanted is not None and not wanted <= replayable:
                 raise UnknownTopicError("topics", wanted - replayable, replayable)
             for conn in reader.connections:
                 if wanted is not None and conn.topic not in wanted and not (
                         conn.topic == _bag.TOPIC_TF and OBJECT_POSE_TOPIC in wanted):
                     continue
-                cls = _message_class(conn.msgtype)
+                cls = class_of[conn.id]
                 if conn.topic == _bag.TOPIC_TF:
                     tf_conn.append(conn)
                     if OBJECT_POSE_TOPIC not in publishers:
@@ -176,22 +177,23 @@ def replay_bag(path: Path, node: Any | None = None, rate: float = 1.0, *, restam
                 node.get_logger().info(f"recorded with an older message definition: {', '.join(sorted(outdated))} "
                                        "(published as today's, the fields it lacks at their defaults)")
 
-            if wait_topics is None:
-                wait_topics = ["/joint_states"] if "/joint_states" in publishers else sorted(publishers)
-            unknown = sorted(set(wait_topics) - set(publishers)) if wait_for_subscribers > 0 else []
-            if unknown:
-                raise UnknownTopicError("wait_topics", unknown, publishers)
-            deadline = time.monotonic() + wait_for_subscribers
-            unheard = []
-            for topic in wait_topics if wait_for_subscribers > 0 else ():
-                pub = publishers[topic]
-                while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-                    time.sleep(0.01)
-                if pub.get_subscription_count() == 0:
-                    unheard.append(topic)
-            if unheard:
-                node.get_logger().warning(f"no subscriber on {', '.join(unheard)} after {wait_for_subscribers:g} s: "
-                                          "replaying anyway")
+            if wait_for_subscribers > 0:
+                if wait_topics is None:
+                    wait_topics = ["/joint_states"] if "/joint_states" in publishers else sorted(publishers)
+                unknown = set(wait_topics) - set(publishers)
+                if unknown:
+                    raise UnknownTopicError("wait_topics", unknown, publishers)
+                deadline = time.monotonic() + wait_for_subscribers
+                unheard = []
+                for topic in wait_topics:
+                    pub = publishers[topic]
+                    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                        time.sleep(0.01)
+                    if pub.get_subscription_count() == 0:
+                        unheard.append(topic)
+                if unheard:
+                    node.get_logger().warning(f"no subscriber on {', '.join(unheard)} after "
+                                              f"{wait_for_subscribers:g} s: replaying anyway")
 
             conns = [c for c in reader.connections if c.id in classes] + tf_conn
             stamped = {cid for cid, cls in classes.items() if "header" in cls.get_fields_and_field_types()}

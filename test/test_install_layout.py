@@ -10,11 +10,10 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
-from pathlib import Path
 
+from conftest import ROOT
 from gmam_planner.launcher import NODES
 
-ROOT = Path(__file__).resolve().parent.parent
 LAUNCH = ROOT / "launch" / "gmam.launch.xml"
 
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,9 +18,7 @@ from gmam_planner.planner import Planner, PlanningRequest, Status
 from gmam_planner.queries import random_queries
 from gmam_planner.workcell import Workcell
 
-from conftest import shelves_planning
-
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import ROOT, shelves_planning
 TIMEOUT = 40.0
 
 

@@ -8,9 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import CONFIG
-
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import CONFIG, ROOT
 
 
 def test_the_readme_library_example_plans_and_records(tmp_path):
