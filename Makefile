@@ -9,7 +9,7 @@ DEMO_PARAMS ?= config/shelves.yaml
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt requirements-build.txt requirements-dev.txt constraints.txt setup.py tools/build_interfaces.py $(wildcard gmam_msgs_py/gmam_msgs/msg/*.msg gmam_msgs_py/gmam_msgs/srv/*.srv)
+$(STAMP): requirements.txt requirements-build.txt requirements-dev.txt constraints.txt setup.py tools/build_interfaces.py $(wildcard gmam_msgs_py/gmam_msgs/msg/*.msg gmam_msgs_py/gmam_msgs/srv/*.srv gmam_msgs_py/gmam_msgs/action/*.action)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade "pip==26.3"
 	$(PY) -m pip install --quiet -r requirements.txt -r requirements-build.txt -r requirements-dev.txt -c constraints.txt

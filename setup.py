@@ -14,7 +14,7 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.xml")),
     ],
-    package_data={"gmam_msgs_py": ["gmam_msgs/msg/*.msg", "gmam_msgs/srv/*.srv"]},
+    package_data={"gmam_msgs_py": ["gmam_msgs/msg/*.msg", "gmam_msgs/srv/*.srv", "gmam_msgs/action/*.action"]},
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="gmam_planner developers",

@@ -17,12 +17,13 @@ accept an ``array.array`` of the right type code without per-element checks), an
 from __future__ import annotations
 
 import array
-from typing import Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
 
 from gmam_planner.cell.geometry import Pose
+from gmam_planner.status import Status
 from gmam_planner.trajectory.plan import (
     ModeTransition,
     Plan,
@@ -32,6 +33,9 @@ from gmam_planner.trajectory.plan import (
     statistics_fields,
     statistics_from,
 )
+
+if TYPE_CHECKING:
+    from gmam_planner.planner import PlanningRequest, PlanResult
 
 NS = 1_000_000_000
 
@@ -210,6 +214,29 @@ def fill_response(response: Any, plan: Plan, frame_id: str = "world") -> Any:
     return response
 
 
+def request_from_msg(msg: Any) -> PlanningRequest:
+    """The :class:`~gmam_planner.planner.PlanningRequest` of a ``PlanManipulation`` service
+    request or action goal (the same fields)."""
+    return PlanningRequest(
+        object_start=raw_pose_from_msg(msg.object_start), object_goal=raw_pose_from_msg(msg.object_goal),
+        goal_tolerance=msg.goal_tolerance, method=msg.method or "gmam", timeout=msg.timeout, seed=msg.seed,
+        start_joint_names=list(msg.start_state.name), start_joint_positions=list(msg.start_state.position),
+        start_holding=msg.start_holding, planning_time=msg.planning_time)
+
+
+def fill_answer(out: Any, result: PlanResult) -> Any:
+    """Set a ``PlanManipulation`` response's (or action result's) fields from a planner's
+    :class:`~gmam_planner.planner.PlanResult`: the outcome, and the plan or what the failed
+    search did."""
+    out.status, out.message = int(result.status), result.message
+    out.success = result.status == Status.SUCCESS
+    if result.plan is not None:
+        fill_response(out, result.plan)
+    elif result.statistics is not None:
+        out.statistics = statistics_to_msg(result.statistics)
+    return out
+
+
 def plan_from_response(response: Any) -> Plan:
     """The :class:`Plan` a ``PlanManipulation`` response carries (object poses included)."""
     poses = [[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
@@ -219,10 +246,9 @@ def plan_from_response(response: Any) -> Plan:
 
 
 __all__ = [
-    "duration_from_msg", "duration_to_msg", "fill_response", "plan_from_response", "float64_array",
-           "plan_from_msgs",
-    "plan_to_msgs", "pose_from_msg", "pose_to_msg", "raw_pose_from_msg", "seconds_to_sec_nsec",
-           "statistics_from_msg",
-    "statistics_to_msg", "to_numpy", "trajectory_from_msg", "trajectory_to_msg", "transition_from_msg",
-    "transition_to_msg", "uint32_array",
+    "duration_from_msg", "duration_to_msg", "fill_answer", "fill_response", "float64_array", "plan_from_msgs",
+    "plan_from_response", "plan_to_msgs", "pose_from_msg", "pose_to_msg", "raw_pose_from_msg",
+           "request_from_msg",
+    "seconds_to_sec_nsec", "statistics_from_msg", "statistics_to_msg", "to_numpy", "trajectory_from_msg",
+    "trajectory_to_msg", "transition_from_msg", "transition_to_msg", "uint32_array",
 ]

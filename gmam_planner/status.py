@@ -18,6 +18,7 @@ class Status(enum.IntEnum):
     NOT_READY = 4  # the planner node is still waiting for its inputs
     INTERNAL_ERROR = 5
     MISCONFIGURED = 6  # the planner node ignored an input made from another cell file
+    CANCELED = 7  # the client cancelled the goal before any plan was found
 
     @classmethod
     def name_of(cls, code: int) -> str:

@@ -7,16 +7,20 @@ find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 file(GLOB _msgs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} msg/*.msg)
 file(GLOB _srvs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} srv/*.srv)
+file(GLOB _actions RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} action/*.action)
 list(SORT _msgs)
 list(SORT _srvs)
+list(SORT _actions)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${_msgs}
   ${_srvs}
-  DEPENDENCIES builtin_interfaces geometry_msgs sensor_msgs trajectory_msgs
+  ${_actions}
+  DEPENDENCIES builtin_interfaces geometry_msgs sensor_msgs trajectory_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -150,10 +150,11 @@ class RandomMMP:
                             in_tree.discard(m.key)
                         continue
                     return solved(ex, child, stats, t0, checks0, self.iterations)
-        except SearchTimeout:
-            return unsolved(ex, stats, Status.TIMEOUT, f"timed out after {ex.ctx.deadline.elapsed():.2f} s "
-                                                       f"({self.iterations} iterations, {len(tree)} nodes); "
-                                                       f"{ex.find.failure_summary(exhausted=False)}",
+        except SearchTimeout as exc:
+            status, what = (Status.CANCELED, "cancelled") if exc.cancelled else (Status.TIMEOUT, "timed out")
+            return unsolved(ex, stats, status, f"{what} after {ex.ctx.deadline.elapsed():.2f} s "
+                                               f"({self.iterations} iterations, {len(tree)} nodes); "
+                                               f"{ex.find.failure_summary(exhausted=False)}",
                             t0, checks0, self.iterations)
 
 

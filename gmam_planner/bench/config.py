@@ -36,6 +36,9 @@ class BenchConfig:
     check: bool = False  # re-check every solved plan with gmam_planner.plan_check (after its timing)
     # rad, its collision-check step; None = the cell's planner.check_resolution
     check_resolution: float | None = None
+    # s, every request's planning_time (gmam bench --anytime T); None = the cell's
+    # planner.planning_time
+    anytime: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -65,6 +68,15 @@ def validate(config: BenchConfig) -> Cell:
     if timeout > MAX_TIMEOUT:  # the planner refuses it, so every row would fail
         raise ParameterError("--timeout", config.timeout, f"must be <= {MAX_TIMEOUT:g} s, as a request's")
     check_seed("--seed", config.seed)
+    if config.anytime is not None:
+        try:
+            anytime = float(config.anytime)
+        except (TypeError, ValueError):
+            raise ParameterError("--anytime", config.anytime, "must be a number of seconds") from None
+        if not math.isfinite(anytime) or not 0 < anytime <= timeout:
+            raise ParameterError("--anytime", config.anytime,
+                                 f"must be a number of seconds > 0 and at most --timeout ({timeout:g} s)")
+        config.anytime = anytime
     if config.check and config.via_service:
         raise ParameterError("--check", True,
                              "re-checks plans in the bench's worker processes, not with --via-service")

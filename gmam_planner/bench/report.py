@@ -45,15 +45,16 @@ def _fmt(v, unit: str = "", pct: bool = False) -> str:
     return f"{v:.2f}{unit}"
 
 
-def _refine_note(meta: dict) -> str:
-    """What G_MAM did after its first plan (runs before planner.refine_factor: nothing)."""
+def _budget_note(meta: dict) -> str:
+    """What G_MAM did after its first plan."""
     if "gmam" not in meta["methods"]:
         return ""
-    factor = meta.get("refine_factor", 0.0)
-    if not factor:
-        return " G_MAM returns its first plan, as the paper's Alg. 2 does (`planner.refine_factor` 0)."
-    return (f" G_MAM searches on after its first plan for up to {factor:g} times the expansions that took, "
-            f"for a cheaper one (`planner.refine_factor` {factor:g}; not in the paper).")
+    budget = meta.get("planning_time", 0.0)
+    if not budget:
+        return " G_MAM returns its first plan, as the paper's Alg. 2 does (planning time 0)."
+    return (f" G_MAM searches on after its first plan for better ones until {budget:g} s after the request, "
+            f"or until no cheaper plan can exist (planning time {budget:g} s; not in the paper). "
+            f"Random-MMP returns its first plan.")
 
 
 def _overlap_note(meta: dict) -> str:
@@ -113,7 +114,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
              "", "Laid out like Fig. 12 of Dobson & Bekris (IROS 2015). As in the paper, the means are over "
                  "the "
              "queries solved by all methods; the timeout rate is over all queries."
-             + _refine_note(meta) + _overlap_note(meta) + _clearance_note(meta), "",
+             + _budget_note(meta) + _overlap_note(meta) + _clearance_note(meta), "",
              f"Queries solved by all methods: {summary[methods[0]]['solved_by_all']} of {meta['queries']}.",
              "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -140,7 +141,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
                                                                           "s")))
         extra.append(("First plan's path, as found (s)", lambda s: _fmt(s.get("mean_first_path_duration"),
                                                                         "s")))
-        extra.append(("Cheaper plans found after the first", lambda s: _fmt(s.get("mean_refinements"))))
+        extra.append(("Better plans found after the first", lambda s: _fmt(s.get("mean_improvements"))))
     if any("checked_plans" in summary[m] for m in methods):
         res = meta.get("check_resolution", CHECK_RESOLUTION)  # older runs checked at the default
         extra.append((f"Solved plans failing `gmam check` ({res:g} rad)",
@@ -155,6 +156,8 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
                       f"path quality is the duration of the solution path."]
     lines += profile_markdown(summary, methods, METHOD_LABELS, overlapped=bool(meta.get("overlap_motions")))
     lines += _unsolved_markdown(doc["rows"], methods)
+    if meta.get("anytime"):
+        lines += _anytime_markdown(doc["rows"], methods, float(meta["planning_time"]))
     if plots:
         lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     v, mc = meta["versions"], meta["machine"]
@@ -181,6 +184,35 @@ def _unsolved_markdown(rows: list[dict], methods: Sequence[str]) -> list[str]:
     for r in failed:
         message = str(r.get("message", "")).replace("|", "\\|").replace("\n", " ")
         lines.append(f"| {r['query']} | {METHOD_LABELS[r['method']]} | {r['status']} | {message} |")
+    return lines
+
+
+ANYTIME_FROM = 0.5  # s: the dominance check starts here (no method has a plan much sooner)
+
+
+def _anytime_markdown(rows: list[dict], methods: Sequence[str], horizon: float) -> list[str]:
+    """The best plan so far against time, at a few times, and whether G_MAM's curve dominates."""
+    from .anytime import curves, dominance
+    marks = [t for t in (0.5, 1.0, 2.0, 5.0, 10.0, 20.0) if t < horizon] + [horizon]
+    c = curves(rows, methods, horizon, points=2)
+    lines = ["", "## Anytime: the best plan so far", "",
+             f"Every method searched each query for {horizon:g} s (`--anytime`); fraction of queries "
+             "solved / mean best path over the queries every method has solved by then.", "",
+             "| t (s) | " + " | ".join(METHOD_LABELS[m] for m in methods) + " |",
+             "|---|" + "---|" * len(methods)]
+    for t in marks:
+        c = curves(rows, methods, t, points=2)  # its last point is t
+        cells = [f"{100 * c.solved[m][-1]:.0f}% / {_fmt(c.mean_best[m][-1], 's')}" for m in methods]
+        lines.append(f"| {t:g} | " + " | ".join(cells) + " |")
+    if "gmam" in methods:
+        for other in (m for m in methods if m != "gmam"):
+            d = dominance(rows, "gmam", other, ANYTIME_FROM, horizon)
+            verdict = ("holds" if d["holds"] else
+                       f"does not hold: at {d['first_violation']:.2f} s, {d['reason']}")
+            lines += ["",
+                      f"G_MAM's curve dominates {METHOD_LABELS[other]}'s on [{ANYTIME_FROM:g}, {horizon:g}] "
+                      f"s "
+                          f"(at least as many solved, a mean best path no longer): {verdict}."]
     return lines
 
 
@@ -242,6 +274,8 @@ def write_plots(doc: dict, out: Path) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     save(fig, "success_over_time.png")
+    if meta.get("anytime"):
+        save(_anytime_figure(rows, methods, labels, float(meta["planning_time"]), meta), "anytime.png")
     profiled = [m for m in methods if doc["summary"].get(m, {}).get("mean_stages")]
     if profiled:
         fig, ax = plt.subplots(figsize=(5.5, 4))
@@ -258,6 +292,30 @@ def write_plots(doc: dict, out: Path) -> list[Path]:
         ax.legend(loc="upper left")
         save(fig, "path_profile.png")
     return written
+
+
+def _anytime_figure(rows: list[dict], methods: Sequence[str], labels: Sequence[str], horizon: float,
+                    meta: dict) -> Figure:
+    import matplotlib.pyplot as plt
+
+    from .anytime import curves
+    c = curves(rows, methods, horizon)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 6.5), sharex=True)
+    for m, lab in zip(methods, labels):
+        top.step(c.times, c.solved[m], where="post", label=lab.replace("\n", " "))
+        bottom.step(c.times, [float("nan") if v is None else v for v in c.mean_best[m]], where="post",
+                    label=lab.replace("\n", " "))
+    top.set_ylim(0, 1.02)
+    top.set_ylabel("fraction solved")
+    top.set_title(f"Anytime ({meta['cell']}, {meta['queries']} queries, budget {horizon:g} s)")
+    bottom.set_ylabel("mean best path (s)\nqueries all have solved")
+    bottom.set_xlabel("time since the request (s)")
+    for ax in (top, bottom):
+        ax.set_xlim(0, horizon)
+        ax.grid(alpha=0.3)
+    top.legend(loc="lower right")
+    fig.tight_layout()
+    return fig
 
 
 __all__ = ["METHOD_LABELS", "PAPER_FIG12", "PAPER_TIMEOUT", "PLOT_LABELS", "success_curve",

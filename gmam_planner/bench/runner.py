@@ -88,8 +88,11 @@ def meta(config: BenchConfig, cell: Cell, wall_time: float, started: float, prep
         "methods": list(config.methods), "jobs": config.jobs if not config.via_service else 1,
         "via_service": config.via_service, "checked": config.check,
         **({"check_resolution": config.check_resolution} if config.check else {}),
-        "refine_factor": cell.planner.refine_factor,
+        # s each request searched for better plans in (0: the first plan, as Alg. 2)
+        "planning_time": config.anytime if config.anytime is not None else cell.planner.planning_time,
+        "anytime": config.anytime is not None,
         "overlap_motions": cell.planner.overlap_motions,
+        "lazy_search": cell.planner.lazy_search,
         "clearance": cell.clearance,
         "arm_clearance": cell.arm_clearance,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),

@@ -63,7 +63,7 @@ def summarize(rows: list[dict], methods: Sequence[str] | None = None) -> dict:
         if all(r.get("first_plan_time") is not None for r in common) and common:
             s["median_first_plan_time"] = _median([r["first_plan_time"] for r in common])
             s["mean_first_path_duration"] = _mean([r["first_path_duration"] for r in common])
-            s["mean_refinements"] = _mean([r["refinements"] for r in common])
+            s["mean_improvements"] = _mean([r["improvements"] for r in common])
         stages = mean_stages(common)
         if stages is not None:
             s["mean_stages"] = stages
@@ -103,11 +103,13 @@ def result_row(query: int, method: str, seed: int, code: int, message: str, stat
     row["found_path_duration"] = float(stats.found_path_duration) if found else None
     row["found_transitions"] = int(stats.found_transitions) if found else None
     row["shortcuts"] = int(stats.shortcuts) if found else None
-    # the first verified plan and the cheaper ones found after it (planner.refine_factor)
+    # the first verified plan and the better ones found after it (planner.planning_time)
     first = found and getattr(stats, "first_plan_time", 0.0) > 0
     row["first_plan_time"] = float(stats.first_plan_time) if first else None
     row["first_path_duration"] = float(stats.first_path_duration) if first else None
-    row["refinements"] = int(stats.refinements) if first else None
+    row["improvements"] = int(stats.improvements) if first else None
+    # every better plan: [s from the query's start, its path_duration]; the last is the plan's
+    row["anytime"] = [[float(t), float(d)] for t, d in stats.anytime] if success else []
     row["stages"] = stages if success else None
     return row
 

@@ -71,13 +71,14 @@ def _worker_setup(params: str, cache_dir: str | None, warm: bool = False) -> Non
 def _worker_solve(task: tuple) -> dict:
     from ..cell.geometry import Pose
     from ..planner import PlanningRequest
-    query, method, start, goal, timeout, seed = task
+    query, method, start, goal, timeout, seed, planning_time = task
     if "planner" not in _WORKER:
         return result_row(query, method, seed, Status.INTERNAL_ERROR, _WORKER.get("error",
                                                                                   "worker not set up"),
                           None, 0.0)
     req = PlanningRequest(object_start=Pose.of(start[:3], start[3:]), object_goal=Pose.of(goal[:3], goal[3:]),
-                          goal_tolerance=0.0, method=method, timeout=timeout, seed=seed)
+                          goal_tolerance=0.0, method=method, timeout=timeout, seed=seed,
+                          planning_time=planning_time)
     t0 = time.monotonic()
     result = _WORKER["planner"].plan(req)
     wall = time.monotonic() - t0
@@ -99,10 +100,11 @@ def _check(planner, plan, req, resolution: float) -> list[str]:
                             planner.cell.planner.goal_tolerance, resolution)[:3]
 
 
-def bench_tasks(queries: Sequence[tuple[Pose, Pose]], methods: Sequence[str], timeout: float, seed: int
-                ) -> list[tuple]:
-    """(query, method, start, goal, timeout, plan seed) of every row, query by query."""
-    return [(i, m, s.as_list(), g.as_list(), float(timeout), plan_seed(seed, i))
+def bench_tasks(queries: Sequence[tuple[Pose, Pose]], methods: Sequence[str], timeout: float, seed: int,
+                planning_time: float = 0.0) -> list[tuple]:
+    """(query, method, start, goal, timeout, plan seed, planning time) of every row, query by
+    query; a planning time of 0 is the cell's."""
+    return [(i, m, s.as_list(), g.as_list(), float(timeout), plan_seed(seed, i), float(planning_time))
             for i, (s, g) in enumerate(queries) for m in methods]
 
 
@@ -122,7 +124,7 @@ def solve_in_process(config: BenchConfig, queries: Sequence[tuple[Pose, Pose]],
                      out: Path | None = None) -> list[dict]:
     """The rows of every (query, method), solved by ``config.jobs`` worker processes; ``out``
     (the output directory, as a :data:`Solver` gets it) is not used."""
-    tasks = bench_tasks(queries, config.methods, config.timeout, config.seed)
+    tasks = bench_tasks(queries, config.methods, config.timeout, config.seed, config.anytime or 0.0)
     rows: list[dict] = []
     jobs = min(config.jobs or 1, len(tasks))
     # ProcessPoolExecutor (not multiprocessing.Pool): a worker that dies raises BrokenProcessPool

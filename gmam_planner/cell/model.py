@@ -35,9 +35,8 @@ MAX_ARM_CLEARANCE = 0.05  # m, collision.arm_clearance: more would leave no room
 # (gmam check's too); no coarser than the search's own 0.05, no finer than 0.1 mm of hand travel
 CHECK_RESOLUTION = 0.01
 CHECK_RESOLUTION_RANGE = (1e-4, 0.05)
-# planner.refine_factor: the refinement's expansions per expansion to the first plan
-REFINE_FACTOR = 3.0
-MAX_REFINE_FACTOR = 100.0
+# s, planner.planning_time: the search's budget from the query's start (0 = its first plan)
+PLANNING_TIME = 0.0
 ARM_SIDES = ("left", "right")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 AT_HOME = 1e-6  # rad: an arm this close to home in every joint is at home
@@ -103,8 +102,11 @@ class PlannerParams:
     max_acceleration: tuple[float, ...] | None = None  # rad/s^2 per joint s0..w2; None = unlimited
     gripper_time: float = 0.0  # s the arms stand still at every grasp and release
     check_resolution: float = CHECK_RESOLUTION  # rad, the returned plan's collision-check step
-    # gmam: after the first plan, search on for this many times its expansions (0 = Alg. 2)
-    refine_factor: float = REFINE_FACTOR
+    # gmam: s from the query's start to search for better plans in (0 = the first plan, Alg. 2)
+    planning_time: float = PLANNING_TIME
+    # gmam: plan a transition's motion when its node is chosen, not when it is generated
+    # (false: every child's motion when generated, as Alg. 2)
+    lazy_search: bool = True
     # execution: the next arm starts moving during the one before where the check allows
     overlap_motions: bool = False
 

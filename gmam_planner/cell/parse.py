@@ -14,7 +14,6 @@ from .model import (
     MAX_CLEARANCE,
     MAX_GRIPPER_TIME,
     MAX_JOBS,
-    MAX_REFINE_FACTOR,
     MAX_TIMEOUT,
     MIN_ACCELERATION,
     MIN_VELOCITY_SCALING,
@@ -219,9 +218,9 @@ def _parse_planner(params: Params) -> PlannerParams:
         gripper_time=get_float(params, "planner.gripper_time", d.gripper_time, lo=0.0, hi=MAX_GRIPPER_TIME),
         check_resolution=get_float(params, "planner.check_resolution", d.check_resolution,
                                    lo=CHECK_RESOLUTION_RANGE[0], hi=CHECK_RESOLUTION_RANGE[1]),
-        refine_factor=get_float(params, "planner.refine_factor", d.refine_factor, lo=0.0,
-                                hi=MAX_REFINE_FACTOR),
+        planning_time=get_float(params, "planner.planning_time", d.planning_time, lo=0.0, hi=MAX_TIMEOUT),
         overlap_motions=get_bool(params, "planner.overlap_motions", d.overlap_motions),
+        lazy_search=get_bool(params, "planner.lazy_search", d.lazy_search),
     )
 
 

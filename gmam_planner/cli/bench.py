@@ -37,6 +37,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --check: its collision-check step in rad (default the cell's "
                         "planner.check_resolution, where the planner verified its plans; finer looks between "
                         "those samples)")
+    p.add_argument("--anytime", type=float, default=None, metavar="T",
+                   help="search T s for better plans on every query (each request's planning_time; default "
+                        "the cell's planner.planning_time); rows record every better plan found, and "
+                        "summary.md plots the mean best path and the fraction solved against time")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -53,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     config = BenchConfig(params=args.params, queries=args.queries, seed=args.seed, timeout=args.timeout,
                          methods=args.methods, jobs=args.jobs, out=args.out, via_service=args.via_service,
                          cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold,
-                         check=args.check, check_resolution=args.check_resolution)
+                         check=args.check, check_resolution=args.check_resolution, anytime=args.anytime)
     solver = None
     if args.via_service:
         from ..bags.names import writable_bag_dir

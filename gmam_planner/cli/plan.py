@@ -1,4 +1,5 @@
-"""gmam plan: a ROS client of /gmam/plan_manipulation that prints the plan summary."""
+"""gmam plan: a ROS client of /gmam/plan_manipulation (the service, or with --action the action
+and its live feedback) that prints the plan summary."""
 from __future__ import annotations
 
 import argparse
@@ -27,6 +28,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", default="gmam",
                    help="gmam (default), random_mmp, random_mmp_roadmap or random_mmp_online")
     p.add_argument("--timeout", type=float, default=0.0, help="search time limit in s (0 = node default)")
+    p.add_argument("--planning-time", type=float, default=0.0, metavar="S",
+                   help="anytime budget: search S s for better plans (0 = node default, "
+                        "planner.planning_time; "
+                        "the shipped cells return the first plan)")
+    p.add_argument("--action", action="store_true",
+                   help="call the action instead of the service: show the search's progress live; Ctrl-C "
+                        "cancels it and prints the best plan found so far")
     p.add_argument("--tolerance", type=float, default=0.0, help="goal tolerance in m (0 = node default)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--record", action="store_true",
@@ -84,10 +92,9 @@ def print_summary(out: dict) -> None:
         if s["shortcuts"]:
             print(f"  as found: {s['found_transitions']} transitions, {s['found_path_duration']:.2f} s; "
                   f"{s['shortcuts']} mode-level shortcut(s)")
-        if s.get("refinements"):
+        if s.get("improvements"):
             print(f"  first plan after {s['first_plan_time']:.2f} s ({s['first_path_duration']:.2f} s as "
-                  f"found); "
-                  f"{s['refinements']} cheaper plan(s) found after it (planner.refine_factor)")
+                  f"found); {s['improvements']} better plan(s) found after it (planner.planning_time)")
     if out.get("gripper_events"):
         print("  grippers: " + ", ".join(f"{e['arm']} {e['action']} at {e['start']:.2f} s"
                                          + (f"-{e['end']:.2f} s" if e["end"] > e["start"] else "")
@@ -137,6 +144,7 @@ def _checked_arguments(args: argparse.Namespace) -> None:
     if args.method not in METHODS:
         raise ParameterError("--method", args.method, f"expected one of {', '.join(METHODS)}")
     for name, value, check in (("--timeout", args.timeout, request_timeout),
+                               ("--planning-time", args.planning_time, request_timeout),
                                ("--tolerance", args.tolerance, limit_or_default)):
         try:
             check(name, value, 0.0)
@@ -158,20 +166,72 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--start-arm", args.start_arm,
                              "needs --params (the cell names the arms' joints)")
     state = start_state(cell, args.start_arm) if args.start_arm else None
+    fields = dict(method=args.method, timeout=args.timeout, seed=args.seed, record=args.record,
+                  goal_tolerance=args.tolerance, start_state=state, start_holding=args.holding,
+                  planning_time=args.planning_time)
+    res = _call_action(args, cell, start, goal, fields) if args.action else _call_service(args, start, goal,
+                                                                                          fields)
+    if res is None:
+        return 1
+    out = summary(res, cell.arms if cell is not None else None)
+    print(json.dumps(out)) if args.json else print_summary(out)
+    return 0 if res.success and not res.bag_error else 1  # --record and no bag: not done
+
+
+def _call_service(args: argparse.Namespace, start, goal, fields: dict) -> Any:
     from ..ros.client import PlanClient, make_request
     client = PlanClient()
     try:
         if not client.wait(args.wait):
             print(f"gmam plan: service {client.client.srv_name} not available after {args.wait:.0f} s")
-            return 1
-        request = make_request(start, goal, args.method, args.timeout, args.seed, args.record, args.tolerance,
-                               start_state=state, start_holding=args.holding)
-        res = client.call_ready(request, args.wait + max(args.timeout, 60.0))
+            return None
+        res = client.call_ready(make_request(start, goal, **fields),
+                                args.wait + max(args.timeout, args.planning_time, 60.0))
         if res is None:
             print("gmam plan: no response")
-            return 1
-        out = summary(res, cell.arms if cell is not None else None)
-        print(json.dumps(out)) if args.json else print_summary(out)
-        return 0 if res.success and not res.bag_error else 1  # --record and no bag: not done
+        return res
+    finally:
+        client.close()
+
+
+def _call_action(args: argparse.Namespace, cell: Cell | None, start, goal, fields: dict) -> Any:
+    """The action's result (the service's response fields), its feedback shown meanwhile; a
+    goal answered NOT_READY (the planner still receiving its artifacts) is sent again."""
+    import time
+
+    from action_msgs.msg import GoalStatus
+
+    from gmam_msgs.action import PlanManipulation as PlanAction
+
+    from ..ros.client import PlanActionClient, make_request
+    from ..ros.common import PLAN_ACTION
+    from ..status import Status
+    from .feedback import FeedbackLine
+    budget = args.planning_time or (cell.planner.planning_time if cell is not None else 0.0)
+    client = PlanActionClient()
+    try:
+        if not client.wait(args.wait):
+            print(f"gmam plan: action {PLAN_ACTION} not available after {args.wait:.0f} s")
+            return None
+        deadline = time.monotonic() + args.wait
+        while True:
+            line = FeedbackLine(budget or args.timeout)
+            handle = client.send(make_request(start, goal, message_type=PlanAction.Goal, **fields), line,
+                                 timeout=args.wait)
+            if handle is None:
+                print("gmam plan: the goal was not accepted")
+                return None
+            res, goal_status = handle.result(args.wait + max(args.timeout, budget, 60.0))
+            line.close()
+            if res is None:
+                print("gmam plan: no result")
+                return None
+            if res.status != Status.NOT_READY or time.monotonic() > deadline:
+                break
+            time.sleep(1.0)
+        if goal_status == GoalStatus.STATUS_CANCELED:
+            print("gmam plan: cancelled; " + ("the best plan found so far:" if res.success
+                                              else "no plan yet"))
+        return res
     finally:
         client.close()

@@ -36,10 +36,10 @@ from ..preprocessing.cache import cache_key, cache_root
 from ..search import warm_cache
 from ..search.context import QueryContext, SearchSettings
 from ..search.expansion import Expander
-from ..search.gmam import GmamSearch
+from ..search.gmam import GmamSearch, Progress
 from ..search.heuristic import AutomatonHeuristic
 from ..search.keys import GOAL_POSE, START_POSE
-from ..search.query import Deadline, Query, SearchTimeout
+from ..search.query import CancelFlag, Deadline, Query, SearchTimeout
 from ..status import Status
 from ..trajectory.plan import METHODS, Plan, PlanStatistics, Trajectory
 from ..trajectory.timing import workcell_joint_names
@@ -183,18 +183,24 @@ class Planner:
 
     # ---- planning ------------------------------------------------------------------------
 
-    def plan(self, request: PlanningRequest) -> PlanResult:
+    def plan(self, request: PlanningRequest, progress: Callable[[Progress], None] | None = None,
+             cancel: CancelFlag | None = None) -> PlanResult:
+        """Answer ``request``.  ``progress`` gets G_MAM's :class:`~gmam_planner.search.gmam.Progress`
+        at every better plan and at least every 0.5 s; setting ``cancel`` (a
+        ``threading.Event``) stops the search, which then returns its best plan so far."""
         t0 = time.monotonic()
         if not isinstance(request, PlanningRequest):
             return PlanResult(Status.INVALID_REQUEST,
                               f"request: expected a PlanningRequest, got {type(request).__name__}")
         try:
-            return self._plan(self.validator.validate(request))
+            return self._plan(self.validator.validate(request), progress, cancel)
         except RequestError as exc:
             return PlanResult(Status.INVALID_REQUEST, str(exc))
-        except SearchTimeout:
+        except SearchTimeout as exc:
             # The time went to the query poses' grasps; no search step ran.
             stats = PlanStatistics(search_time=time.monotonic() - t0, method=request.method or "gmam")
+            if exc.cancelled:
+                return PlanResult(Status.CANCELED, "cancelled before the search started", statistics=stats)
             return PlanResult(Status.TIMEOUT, "timed out before the search started", statistics=stats)
         except Exception as exc:  # noqa: BLE001 - must not crash on any input
             tb = traceback.format_exc(limit=3)
@@ -220,8 +226,9 @@ class Planner:
         expander = OnlineExpander if method == "random_mmp_online" else Expander
         return expander(ctx, motion, fallback)
 
-    def _plan(self, req: ValidatedRequest) -> PlanResult:
-        deadline = Deadline(req.timeout)
+    def _plan(self, req: ValidatedRequest, progress: Callable[[Progress], None] | None = None,
+              cancel: CancelFlag | None = None) -> PlanResult:
+        deadline = Deadline(req.timeout, cancel)
         method, holder = req.method, req.held[0] if req.held else ""
         # online query resolution starts here: the search time includes the IK of the grasps
         # at the query's own start and goal poses (about 1 s for the shelves cell), which no
@@ -252,7 +259,8 @@ class Planner:
             ex.find.prelude = [homing]
         if method == "gmam":
             search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets),
-                                refine_factor=self.cell.planner.refine_factor)
+                                planning_time=req.planning_time,
+                                lazy=self.cell.planner.lazy_search, progress=progress)
         else:
             search = RandomMMP(ex, goal_bias=self.goal_bias, method=method)
         result = search.run(t0=t_query, checks0=checks_query)

@@ -8,6 +8,7 @@
   "random_mmp_online" (Random-MMP with RRT-Connect and no preprocessing: transition
   configurations sampled online);
 * ``timeout``: finite and >= 0 (0 = the cell's ``planner.timeout``), at most MAX_TIMEOUT;
+* ``planning_time``: the same, 0 = the cell's ``planner.planning_time``;
 * ``goal_tolerance``: finite and >= 0 (0 = the cell's ``planner.goal_tolerance``);
 * ``seed``: a uint32;
 * ``start_holding``: "" or the arm holding the object now (cells with k = 1);
@@ -67,6 +68,8 @@ class PlanningRequest:
     start_joint_positions: Sequence[float] = ()
     # the arm holding the object now ("" = none: it rests at object_start); see Planner
     start_holding: str = ""
+    # s from the request to search for better plans in; 0 = the cell's planner.planning_time
+    planning_time: float = 0.0
 
 
 class RequestError(ValueError):
@@ -183,6 +186,7 @@ class ValidatedRequest:
     # (arm, grasp index, its configuration) of an arm holding the object at the start
     held: tuple[str, int, np.ndarray] | None = None
     start_rests: bool = True  # whether the object rests on a surface at the start
+    planning_time: float = 0.0  # s, the budget for better plans (0: the first plan)
 
 
 class RequestValidator:
@@ -199,6 +203,8 @@ class RequestValidator:
         if method not in METHODS:
             raise RequestError("method", f"unknown method {method!r} (expected one of {', '.join(METHODS)})")
         timeout = request_timeout("timeout", getattr(req, "timeout", 0.0), cell.planner.timeout)
+        planning_time = request_timeout("planning_time", getattr(req, "planning_time", 0.0),
+                                        cell.planner.planning_time)
         tolerance = limit_or_default("goal_tolerance", getattr(req, "goal_tolerance", 0.0),
                                      cell.planner.goal_tolerance)
         seed = getattr(req, "seed", 0)
@@ -214,7 +220,8 @@ class RequestValidator:
         if holder:
             start, grasp, start_rests = self._held_start(holder, start, configs)
             held = (holder, grasp, configs[holder])
-        return ValidatedRequest(method, timeout, tolerance, seed, start, goal, configs, held, start_rests)
+        return ValidatedRequest(method, timeout, tolerance, seed, start, goal, configs, held, start_rests,
+                                planning_time)
 
     def _check_pose(self, field: str, pose, resting: bool = True) -> Pose:
         try:

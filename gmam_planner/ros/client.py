@@ -1,17 +1,22 @@
-"""A small rclpy client of /gmam/plan_manipulation (used by `gmam plan`, the demo and the bench)."""
+"""Small rclpy clients of /gmam/plan_manipulation, the service and the action (used by
+`gmam plan`, the demo and the bench)."""
 from __future__ import annotations
 
 import time
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 import rclpy
+from rclpy.action import ActionClient
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
+from gmam_msgs.action import PlanManipulation as PlanManipulationAction
 from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.plan_conv import pose_to_msg
 
 from ..cell.geometry import Pose
-from .common import PLAN_SERVICE, SERVICE_QOS
+from .common import PLAN_ACTION, PLAN_SERVICE, SERVICE_QOS
 
 
 def pose_from_values(values: Sequence[float]) -> Pose:
@@ -32,15 +37,25 @@ def pose_from_values(values: Sequence[float]) -> Pose:
 def make_request(start: Pose, goal: Pose, method: str = "gmam", timeout: float = 0.0, seed: int = 0,
                  record: bool = False, goal_tolerance: float = 0.0,
                  start_state: dict[str, float] | None = None,
-                 start_holding: str = "") -> PlanManipulation.Request:
-    """``start_state``: joint name -> position of the arms now (empty: every arm at home);
-    ``start_holding``: the arm holding the object now ("" = none)."""
+                 start_holding: str = "", planning_time: float = 0.0,
+                 message_type: type = PlanManipulation.Request) -> Any:
+    """A service request (or, with ``message_type=PlanManipulationAction.Goal``, an action
+    goal: the same fields).  ``start_state``: joint name -> position of the arms now (empty:
+    every arm at home); ``start_holding``: the arm holding the object now ("" = none);
+    ``planning_time``: the anytime budget in s (0 = the node's)."""
     from sensor_msgs.msg import JointState
     state = JointState(name=list(start_state or {}), position=[float(v) for v in (start_state
                                                                                   or {}).values()])
-    return PlanManipulation.Request(object_start=pose_to_msg(start), object_goal=pose_to_msg(goal),
-                                    goal_tolerance=goal_tolerance, method=method, timeout=timeout,
-                                    seed=seed, record=record, start_state=state, start_holding=start_holding)
+    return message_type(object_start=pose_to_msg(start), object_goal=pose_to_msg(goal),
+                        goal_tolerance=goal_tolerance, method=method, timeout=timeout, seed=seed,
+                        record=record,
+                        start_state=state, start_holding=start_holding, planning_time=planning_time)
+
+
+def _spin_until(node: Node, future: Future, deadline: float) -> bool:
+    while not future.done() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return future.done()
 
 
 class PlanClient:
@@ -56,10 +71,7 @@ class PlanClient:
 
     def call(self, request: PlanManipulation.Request, timeout: float) -> PlanManipulation.Response | None:
         future = self.client.call_async(request)
-        deadline = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < deadline:
-            rclpy.spin_once(self.node, timeout_sec=0.1)
-        if not future.done():
+        if not _spin_until(self.node, future, time.monotonic() + timeout):
             self.client.remove_pending_request(future)
             return None
         return future.result()
@@ -77,6 +89,67 @@ class PlanClient:
             time.sleep(1.0)
 
     def close(self) -> None:
+        self.node.destroy_node()
+        if self._own and rclpy.ok():
+            rclpy.shutdown()
+
+
+class PlanGoal:
+    """A goal the action accepted: its feedback arrives while :meth:`result` waits."""
+
+    def __init__(self, node: Node, handle: Any):
+        self.node, self.handle = node, handle
+        self._result = handle.get_result_async()
+
+    def cancel(self) -> None:
+        """Ask the planner to stop; the result (the best plan so far) still comes."""
+        self.handle.cancel_goal_async()
+
+    def result(self, timeout: float) -> tuple[PlanManipulationAction.Result | None, int]:
+        """(The result, the goal's ``action_msgs/GoalStatus`` code), or (None, STATUS_UNKNOWN)
+        when none came within ``timeout`` s.  Ctrl-C while it waits cancels the goal and then
+        waits for the result."""
+        from action_msgs.msg import GoalStatus
+        try:
+            done = _spin_until(self.node, self._result, time.monotonic() + timeout)
+        except KeyboardInterrupt:
+            self.cancel()
+            done = _spin_until(self.node, self._result, time.monotonic() + 10.0)
+        if not done:
+            return None, GoalStatus.STATUS_UNKNOWN
+        wrapped = self._result.result()
+        return wrapped.result, wrapped.status
+
+
+class PlanActionClient:
+    """The action /gmam/plan_manipulation: a goal (the service's request fields), feedback at
+    every better plan and at least every 0.5 s, and cancel returning the best plan so far."""
+
+    def __init__(self, node: Node | None = None):
+        self._own = node is None
+        if self._own and not rclpy.ok():
+            # Ctrl-C must reach PlanGoal.result as KeyboardInterrupt (to cancel the goal), not
+            # shut the context down under it as rclpy's own handler would
+            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        self.node = node or Node("gmam_plan_action_client")
+        self.client = ActionClient(self.node, PlanManipulationAction, PLAN_ACTION)
+
+    def wait(self, timeout: float) -> bool:
+        return self.client.wait_for_server(timeout_sec=timeout)
+
+    def send(self, goal: PlanManipulationAction.Goal,
+             on_feedback: Callable[[PlanManipulationAction.Feedback], None] | None = None,
+             timeout: float = 10.0) -> PlanGoal | None:
+        """Send ``goal`` (see :func:`make_request`); None when it was not accepted in time."""
+        callback = (lambda msg: on_feedback(msg.feedback)) if on_feedback is not None else None
+        future = self.client.send_goal_async(goal, feedback_callback=callback)
+        if not _spin_until(self.node, future, time.monotonic() + timeout):
+            return None
+        handle = future.result()
+        return PlanGoal(self.node, handle) if handle.accepted else None
+
+    def close(self) -> None:
+        self.client.destroy()
         self.node.destroy_node()
         if self._own and rclpy.ok():
             rclpy.shutdown()

@@ -8,7 +8,7 @@ import tempfile
 from typing import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -16,6 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..cell.params import ParameterError, load_params_file
 
 PLAN_SERVICE = "/gmam/plan_manipulation"
+PLAN_ACTION = "/gmam/plan_manipulation"  # the action beside the service, of the same name
 
 # Published once, kept for late subscribers (like ROS 1 latched topics).
 LATCHED = QoSProfile(
@@ -36,9 +37,10 @@ SERVICE_QOS = QoSProfile(
 )
 
 
-def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None, threads: int = 1) -> int:
     """Init rclpy, build the node, spin until shutdown; configuration errors exit with 2, said
-    in one line (a parameters file rcl cannot read among them: :func:`init_rclpy`)."""
+    in one line (a parameters file rcl cannot read among them: :func:`init_rclpy`).  ``threads``
+    > 1 spins a multi-threaded executor (a node whose callbacks must run while one works)."""
     problem = init_rclpy(list(args if args is not None else sys.argv))
     if problem:
         print(f"[{name}] {problem}", file=sys.stderr)
@@ -46,7 +48,7 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        rclpy.spin(node, executor=MultiThreadedExecutor(threads) if threads > 1 else None)
     except ParameterError as exc:
         print(f"[{name}] invalid cell parameters: {exc}", file=sys.stderr)
         return 2

@@ -1,9 +1,15 @@
-"""planner_node: answers /gmam/plan_manipulation with G_MAM search (or Random-MMP).
+"""planner_node: answers /gmam/plan_manipulation with G_MAM search (or Random-MMP), as a
+service and as an action with feedback and cancel.
 
 Takes the automaton from graph_node (``/gmam/automaton``) and the roadmaps, heuristic and
 primitives from preprocessing_node (``/gmam/roadmaps``, ``/gmam/heuristic``,
-``/gmam/artifacts``), all latched; it never recomputes them.  Requests are served one at a
-time (a single-threaded executor queues concurrent calls).  With ``record`` the solution is
+``/gmam/artifacts``), all latched; it never recomputes them.  Queries are planned one at a
+time: the service's calls and the action's goals wait for the query being planned (goals in
+the order they were accepted; a goal is never dropped, and one waiting never disturbs the one
+planned).  The action's feedback (``elapsed``, ``expansions``, ``has_plan``,
+``best_path_duration``, ``best_transitions``, ``improvements``) comes at every better plan and
+at least every 0.5 s; a cancel ends the search at once and returns its best plan so far (goal
+status CANCELED).  With ``record`` the solution is
 written as an MCAP rosbag2 under the cell's ``planner.bag_dir``, which clients cannot change.
 That directory is made and probed at start-up, and again when ``planner.bag_dir`` is set at run
 time: one where no bag can be written stops the node (exit 2), or refuses the change, naming
@@ -16,10 +22,15 @@ artifacts, or computes and saves it, before it reports ready (requests wait mean
 from __future__ import annotations
 
 import sys
+import threading
 import time
+from collections import deque
 
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 
+from gmam_msgs.action import PlanManipulation as PlanManipulationAction
 from gmam_msgs.msg import Artifacts as ArtifactsMsg
 from gmam_msgs.msg import Automaton as AutomatonMsg
 from gmam_msgs.msg import Heuristic as HeuristicMsg
@@ -27,17 +38,18 @@ from gmam_msgs.msg import RoadmapArray
 from gmam_msgs.srv import PlanManipulation
 from gmam_msgs_py.artifacts_conv import artifacts_from_msgs
 from gmam_msgs_py.automaton_conv import automaton_from_msg
-from gmam_msgs_py.plan_conv import fill_response, raw_pose_from_msg, statistics_to_msg
+from gmam_msgs_py.plan_conv import fill_answer, request_from_msg
 
 from ..automaton import build_automaton
 from ..bags import write_new_plan_bag
 from ..bags.names import writable_bag_dir
 from ..cell.model import expand_path
-from ..planner import Planner, PlanningRequest
+from ..planner import Planner, PlanResult
+from ..search.gmam import PROGRESS_PERIOD, Progress
 from ..status import Status
 from ..world.baxter_model import BAXTER_URDF, find_share_dir
 from ..world.workcell import Workcell
-from .common import LATCHED, PLAN_SERVICE, SERVICE_QOS, run_node
+from .common import LATCHED, PLAN_ACTION, PLAN_SERVICE, SERVICE_QOS, run_node
 from .graph_node import AUTOMATON_TOPIC
 from .params import load_node_cell
 from .preprocessing_node import ARTIFACTS_TOPIC, HEURISTIC_TOPIC, ROADMAPS_TOPIC
@@ -51,8 +63,8 @@ _INPUTS = {"automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (Artifacts
 # is read at start-up
 RUNTIME_PARAMETERS = ("planner.timeout", "planner.goal_tolerance", "planner.bag_dir",
                       "planner.velocity_scaling",
-                      "planner.max_acceleration", "planner.gripper_time", "planner.refine_factor",
-                      "planner.overlap_motions")
+                      "planner.max_acceleration", "planner.gripper_time", "planner.planning_time",
+                      "planner.overlap_motions", "planner.lazy_search")
 
 
 # what a message that is not what our own nodes publish raises when it is read
@@ -77,7 +89,19 @@ class PlannerNode(Node):
         self.planner: Planner | None = None
         for key, (msg_type, topic) in _INPUTS.items():
             self.create_subscription(msg_type, topic, lambda m, k=key: self._receive(k, m), LATCHED)
-        self.create_service(PlanManipulation, PLAN_SERVICE, self._serve, qos_profile=SERVICE_QOS)
+        # one query at a time: the service's calls and the action's goals take turns on the planner
+        self._planning = threading.Lock()
+        self._goals: deque = deque()  # accepted goals waiting for the one being planned
+        self._goal_running = False
+        self._goal_lock = threading.Lock()
+        self._cancels: dict[bytes, threading.Event] = {}  # goal id -> its search's cancel flag
+        self.create_service(PlanManipulation, PLAN_SERVICE, self._serve, qos_profile=SERVICE_QOS,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self._action = ActionServer(self, PlanManipulationAction, PLAN_ACTION, execute_callback=self._execute,
+                                    goal_callback=lambda goal: GoalResponse.ACCEPT,
+                                    handle_accepted_callback=self._accepted,
+                                    cancel_callback=self._cancel,
+                                    callback_group=ReentrantCallbackGroup())
         self._wait_timer = self.create_timer(5.0, self._log_waiting)
         self.get_logger().info(f"cell '{self.cell.name}': waiting for {', '.join(self._missing())}")
 
@@ -144,9 +168,8 @@ class PlannerNode(Node):
             f"ready: {len(artifacts.stable_poses)} stable poses, {len(artifacts.handoffs)} handoffs, "
             f"roadmaps {', '.join(f'{a}={len(r.vertices)}' for a, r in artifacts.roadmaps.items())}; "
             f"plans verified every {self.cell.planner.check_resolution:g} rad (planner.check_resolution), "
-            f"refined for {self.cell.planner.refine_factor:g}x the first plan's expansions "
-            f"(planner.refine_factor); "
-            f"serving {PLAN_SERVICE}")
+            f"better plans searched for {self.cell.planner.planning_time:g} s (planner.planning_time); "
+            f"serving {PLAN_SERVICE} (service and action)")
 
     def _reject(self, topic: str, reason: str) -> None:
         self._rejected[topic] = reason
@@ -169,56 +192,143 @@ class PlannerNode(Node):
             how = f"computed, saved to {path}" if planner.warm_saved else "computed (could not save it)"
         self.get_logger().info(f"warm-up: task-invariant IK {how} in {seconds:.2f} s")
 
-    def _serve(self, req: PlanManipulation.Request,
-               res: PlanManipulation.Response) -> PlanManipulation.Response:
+    def _not_ready(self, out):
+        """``out`` (a response or an action result) saying why no query can be planned yet."""
+        out.success = False
+        reasons = [f"ignored {topic}: {why}" for topic, why in self._rejected.items()]
+        if self._missing():
+            reasons.append(f"waiting for {', '.join(self._missing())}")
+        if self._rejected:  # waiting cannot fix this: that node must restart with our file
+            out.status, out.message = Status.MISCONFIGURED, "planner misconfigured: "
+        else:
+            out.status, out.message = Status.NOT_READY, "planner not ready: "
+        out.message += "; ".join(reasons)
+        return out
+
+    def _answer(self, msg, out, progress=None, cancel=None):
+        """Plan the query of ``msg`` (a service request or an action goal) into ``out`` (the
+        response or the result), recording the plan when asked; never raises."""
         if self.planner is None:
-            res.success = False
-            reasons = [f"ignored {topic}: {why}" for topic, why in self._rejected.items()]
-            if self._missing():
-                reasons.append(f"waiting for {', '.join(self._missing())}")
-            if self._rejected:  # waiting cannot fix this: that node must restart with our file
-                res.status, res.message = PlanManipulation.Response.MISCONFIGURED, "planner misconfigured: "
-            else:
-                res.status, res.message = PlanManipulation.Response.NOT_READY, "planner not ready: "
-            res.message += "; ".join(reasons)
-            return res
-        request = PlanningRequest(
-            object_start=raw_pose_from_msg(req.object_start), object_goal=raw_pose_from_msg(req.object_goal),
-            goal_tolerance=req.goal_tolerance, method=req.method or "gmam", timeout=req.timeout,
-                                  seed=req.seed,
-            start_joint_names=list(req.start_state.name),
-                                  start_joint_positions=list(req.start_state.position),
-            start_holding=req.start_holding)
+            return self._not_ready(out)
+        request = request_from_msg(msg)
         t0 = time.monotonic()
         try:
-            result = self.planner.plan(request)
-            res.status, res.message = int(result.status), result.message
-            res.success = result.status == Status.SUCCESS
-            if result.plan is None and result.statistics is not None:
-                res.statistics = statistics_to_msg(result.statistics)  # what the failed search did
-            if result.plan is not None:
-                fill_response(res, result.plan)
+            with self._planning:
+                result: PlanResult = self.planner.plan(request, progress, cancel)
+            fill_answer(out, result)
         except Exception as exc:  # noqa: BLE001 - the node must keep serving
             self.get_logger().error(f"planning failed: {exc!r}")
-            res = PlanManipulation.Response(success=False, status=PlanManipulation.Response.INTERNAL_ERROR,
-                                            message=f"internal error: {exc}")
-            return res
-        if result.plan is not None and req.record and res.success:
+            out.success, out.status, out.message = False, Status.INTERNAL_ERROR, f"internal error: {exc}"
+            return out
+        if result.plan is not None and msg.record and out.success:
             try:
-                stem = time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{req.seed}"
-                res.bag_path = str(write_new_plan_bag(self.bag_dir, stem, request, result.plan,
+                stem = time.strftime("plan_%Y%m%d_%H%M%S_") + f"seed{msg.seed}"
+                out.bag_path = str(write_new_plan_bag(self.bag_dir, stem, request, result.plan,
                                                       self._descriptions))
             except Exception as exc:  # noqa: BLE001 - the plan is still answered
                 self.get_logger().error(f"bag not written: {exc!r}")
-                res.bag_error = str(exc) or type(exc).__name__
-                res.message += f"; bag not written: {res.bag_error}"
-        self.get_logger().info(f"{request.method} request (seed {req.seed}): {res.message} "
+                out.bag_error = str(exc) or type(exc).__name__
+                out.message += f"; bag not written: {out.bag_error}"
+        self.get_logger().info(f"{request.method} request (seed {msg.seed}): {out.message} "
                                f"[{time.monotonic() - t0:.2f} s]")
-        return res
+        return out
+
+    def _serve(self, req: PlanManipulation.Request,
+               res: PlanManipulation.Response) -> PlanManipulation.Response:
+        return self._answer(req, res)
+
+    # ---- the action -------------------------------------------------------------------------
+
+    def _cancel(self, goal_handle) -> CancelResponse:
+        """Accept every cancel; a goal being planned stops at once (one waiting, when its turn comes)."""
+        event = self._cancels.get(bytes(goal_handle.goal_id.uuid))
+        if event is not None:
+            event.set()
+        return CancelResponse.ACCEPT
+
+    def _accepted(self, goal_handle) -> None:
+        """Run an accepted goal now, or after the goals before it."""
+        with self._goal_lock:
+            if self._goal_running:
+                self._goals.append(goal_handle)
+                return
+            self._goal_running = True
+        goal_handle.execute()
+
+    def _next_goal(self) -> None:
+        with self._goal_lock:
+            if self._goals:
+                self._goals.popleft().execute()
+            else:
+                self._goal_running = False
+
+    def _execute(self, goal_handle) -> PlanManipulationAction.Result:
+        try:
+            return self._run_goal(goal_handle)
+        finally:
+            self._next_goal()
+
+    def _run_goal(self, goal_handle) -> PlanManipulationAction.Result:
+        result = PlanManipulationAction.Result()
+        cancel = self._cancels.setdefault(bytes(goal_handle.goal_id.uuid), threading.Event())
+        if goal_handle.is_cancel_requested:  # cancelled while it waited
+            self._cancels.pop(bytes(goal_handle.goal_id.uuid), None)
+            goal_handle.canceled()
+            result.status, result.message = Status.CANCELED, "cancelled before planning started"
+            return result
+        t0 = time.monotonic()
+        latest: list[Progress | None] = [None]
+        better = threading.Event()  # a better plan: feedback now
+        done = threading.Event()
+
+        def progress(p: Progress) -> None:
+            previous = latest[0]
+            latest[0] = p
+            if p.has_plan and (previous is None or not previous.has_plan
+                               or p.improvements != previous.improvements):
+                better.set()
+
+        def feed() -> None:
+            while not done.is_set():
+                better.wait(PROGRESS_PERIOD)
+                better.clear()
+                if goal_handle.is_cancel_requested:
+                    cancel.set()
+                if done.is_set():
+                    break
+                goal_handle.publish_feedback(self._feedback(latest[0], time.monotonic() - t0))
+
+        feeder = threading.Thread(target=feed, name="gmam-feedback", daemon=True)
+        feeder.start()
+        try:
+            self._answer(goal_handle.request, result, progress, cancel)
+        finally:
+            done.set()
+            better.set()
+            feeder.join()
+            self._cancels.pop(bytes(goal_handle.goal_id.uuid), None)
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.succeed()
+        return result
+
+    @staticmethod
+    def _feedback(p: Progress | None, elapsed: float) -> PlanManipulationAction.Feedback:
+        fb = PlanManipulationAction.Feedback(elapsed=float(elapsed))
+        if p is not None:
+            fb.expansions = int(p.expansions)
+            fb.improvements = int(p.improvements)
+            if p.best is not None:
+                fb.has_plan = True
+                fb.best_path_duration = float(p.best.path_duration)
+                fb.best_transitions = int(p.best.plan.statistics.transitions)
+        return fb
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(PlannerNode, "planner_node", args)
+    # the action's cancel requests and the service's calls arrive while a query is planned
+    return run_node(PlannerNode, "planner_node", args, threads=4)
 
 
 if __name__ == "__main__":

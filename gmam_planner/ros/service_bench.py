@@ -29,7 +29,7 @@ def solve_via_service(config: BenchConfig, queries: Sequence[tuple[Pose, Pose]],
     from .client import PlanClient, make_request
     from .launcher import Launch
     log_path = Path(out) / LOG_NAME
-    tasks = bench_tasks(queries, config.methods, config.timeout, config.seed)
+    tasks = bench_tasks(queries, config.methods, config.timeout, config.seed, config.anytime or 0.0)
     rows: list[dict] = []
     with open(log_path, "w") as log, Launch(config.params, out=log) as launch:
         client = PlanClient()
@@ -44,9 +44,9 @@ def solve_via_service(config: BenchConfig, queries: Sequence[tuple[Pose, Pose]],
             if res is None or res.status == Status.NOT_READY:
                 raise RuntimeError(f"planner not ready after {config.service_wait:.0f} s (log {log_path})")
             with progress_bar(len(tasks), config.progress, "bench (service)") as bar:
-                for query, method, start, goal, timeout, seed in tasks:
+                for query, method, start, goal, timeout, seed, planning_time in tasks:
                     req = make_request(Pose.of(start[:3], start[3:]), Pose.of(goal[:3], goal[3:]), method,
-                                       timeout, seed)
+                                       timeout, seed, planning_time=planning_time)
                     t0 = time.monotonic()
                     res = client.call(req, timeout + 120.0)
                     rt = time.monotonic() - t0

@@ -145,28 +145,60 @@ def found_cost(ex: Expander, steps: list) -> float:
     return sum(tr.cost for tr in [*ex.find.prelude, *(tr for _, tr in steps)])
 
 
-def solved(ex: Expander, found: Node | tuple[Node, list], stats: PlanStatistics, t0: float, checks0: int,
-           expansions: int, shortcut: bool = False) -> "SearchResult":
-    """The SUCCESS result for ``found``, a goal node or the :func:`steps_to` of one:
-    statistics completed, plan traced (and, with ``shortcut``, shortcut at the level of
-    modes, :mod:`shortcut`) and timed."""
-    stats.expansions = expansions
+@dataclass
+class FoundPlan:
+    """A plan the search found, as it will be returned (shortcut, timed), and how it was found."""
+
+    plan: Plan
+    found_transitions: int
+    found_path_duration: float
+    shortcuts: int = 0
+
+    @property
+    def path_duration(self) -> float:
+        return self.plan.statistics.path_duration
+
+
+def assemble(ex: Expander, found: Node | tuple[Node, list], shortcut: bool = False) -> FoundPlan:
+    """The plan of ``found``, a goal node or the :func:`steps_to` of one: traced (and, with
+    ``shortcut``, shortcut at the level of modes, :mod:`shortcut`) and timed."""
     start, steps = steps_to(found) if isinstance(found, Node) else found
     # the arms' way home from the request's start_state, if any, comes first (not shortcut)
     prelude = [(start, tr) for tr in ex.find.prelude]
-    stats.found_transitions = len(prelude) + len(steps)
-    stats.found_path_duration = found_cost(ex, steps)
-    if not stats.first_plan_time:  # the only plan found (else the search set them)
-        stats.first_plan_time = time.monotonic() - t0
-        stats.first_path_duration = stats.found_path_duration
+    found_transitions, found_path = len(prelude) + len(steps), found_cost(ex, steps)
+    shortcuts = 0
     if shortcut:
-        steps, stats.shortcuts = shortcut_plan(ex, start, steps)
-    steps = prelude + steps
+        steps, shortcuts = shortcut_plan(ex, start, steps)
+    plan = build_plan(ex, prelude + steps, PlanStatistics())
+    return FoundPlan(plan, found_transitions, found_path, shortcuts)
+
+
+def finish(ex: Expander, best: FoundPlan, stats: PlanStatistics, t0: float, checks0: int,
+           expansions: int) -> SearchResult:
+    """The SUCCESS result with ``best``, ``stats`` completed (what the search did, and the
+    returned plan's figures)."""
+    stats.expansions = expansions
+    stats.found_transitions, stats.found_path_duration = best.found_transitions, best.found_path_duration
+    stats.shortcuts = best.shortcuts
+    stats.transitions = best.plan.statistics.transitions
+    stats.path_duration = best.plan.statistics.path_duration
     stats.collision_checks = ex.ctx.wc.checks - checks0
-    plan = build_plan(ex, steps, stats)
     stats.search_time = time.monotonic() - t0
+    best.plan.statistics = stats
     return SearchResult(Status.SUCCESS, f"plan found: {stats.transitions} transitions, "
-                                 f"{plan.trajectory.duration:.2f} s", plan, stats)
+                                        f"{best.plan.trajectory.duration:.2f} s", best.plan, stats)
 
 
-__all__ = ["SearchResult", "build_plan", "found_cost", "kept_grasp", "solved", "unsolved"]
+def solved(ex: Expander, found: Node | tuple[Node, list], stats: PlanStatistics, t0: float, checks0: int,
+           expansions: int, shortcut: bool = False) -> SearchResult:
+    """The SUCCESS result of a search whose first plan is its plan (Random-MMP's)."""
+    best = assemble(ex, found, shortcut)
+    stats.first_plan_time = time.monotonic() - t0
+    stats.first_path_duration = best.found_path_duration
+    stats.improve(stats.first_plan_time, best.path_duration)
+    return finish(ex, best, stats, t0, checks0, expansions)
+
+
+__all__ = ["FoundPlan", "SearchResult", "assemble", "build_plan", "finish", "found_cost", "kept_grasp",
+           "solved",
+           "unsolved"]

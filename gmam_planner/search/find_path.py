@@ -72,6 +72,20 @@ class FindPath:
         # transitions before the search's start node: the arms' way home (Planner, homing)
         self.prelude: list[Transition] = []
 
+    def lower_bound(self, parent: Node, child: Node) -> float:
+        """A lower bound of the transition's cost (s): every moving arm's straight joint-space
+        motion at its velocity limits, one arm after another (a route is never shorter in the
+        max-over-joints time than the straight line between its ends)."""
+        vmax = self.ctx.vmax
+        return sum(float(np.max(np.abs(child.configs[a] - parent.configs[a]) / vmax[a]))
+                   for a in self.ctx.arms)
+
+    def home_bound(self, node: Node) -> float:
+        """A lower bound of what any plan from ``node`` still costs (s): every plan ends with
+        every arm at home, one arm moving at a time, no faster than its straight line."""
+        vmax, home = self.ctx.vmax, self.ctx.home
+        return sum(float(np.max(np.abs(node.configs[a] - home[a]) / vmax[a])) for a in self.ctx.arms)
+
     def verify(self, node: Node) -> bool:
         """Re-plan ``node``'s transition from its parent with the routes also checked at
         ``fine_resolution`` (planner.check_resolution, the plan checker's step; the search

@@ -28,13 +28,15 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
+from typing import Callable
 
 from ..status import Status
 from ..trajectory.plan import PlanStatistics
-from .assembly import SearchResult, found_cost, solved, unsolved
+from .assembly import FoundPlan, SearchResult, assemble, finish, found_cost, unsolved
 from .expansion import Expander
 from .heuristic import AutomatonHeuristic
-from .nodes import Node
+from .nodes import Candidate, Node
 from .query import SearchTimeout
 from .tree import invalidate, reparent, steps_to, trace, update_cost
 
@@ -52,56 +54,127 @@ def verify_chain(ex: Expander, goal: Node) -> Node | None:
 
 # h is not admissible: along the best plans of 40 Shelves queries it was 1.33x the cost to go
 # at the median and up to 2.13x (c_{U,V} is a C-space path length over the slowest joint's
-# limit, while a motion lasts as long as its slowest joint needs).  The refinement orders and
-# prunes with this share of it, so that it seldom cuts off a shorter plan.
+# limit, while a motion lasts as long as its slowest joint needs).  After the first plan the
+# search orders by this share of it, so that it seldom passes a shorter plan by.
 REFINE_HEURISTIC_WEIGHT = 0.5
 COST_EPS = 1e-6  # s, a plan must be at least this much shorter to count as better
+PROGRESS_PERIOD = 0.5  # s, the longest wait between two progress reports
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What the search has done so far (the action's feedback)."""
+
+    elapsed: float  # s since the query's start
+    expansions: int
+    best: FoundPlan | None  # the best plan so far, as it would be returned
+    improvements: int  # better plans found after the first
+
+    @property
+    def has_plan(self) -> bool:
+        return self.best is not None
 
 
 class GmamSearch:
-    """Algorithm 2 on one query.  ``max_expansions`` (optional) bounds the loop for tests.
+    """Algorithm 2 on one query, anytime.  ``max_expansions`` (optional) bounds the loop.
 
-    ``refine_factor`` (planner.refine_factor; not in the paper): after the first verified
-    plan the search goes on for up to that many times the expansions the first plan took,
-    looking for a cheaper one.  It takes the open node of least cost + (1 + expanded) * w * h
-    (w = REFINE_HEURISTIC_WEIGHT) and skips a node whose cost + w * h cannot beat the best
-    plan; every cheaper plan reached is verified like the first.  It ends early when no open
-    node can beat it; on a timeout the best plan so far is returned.  Counted in expansions,
-    not seconds, so a plan depends only on the request, the cell and the seed.  0 returns the
-    first plan, as the paper's Alg. 2 does."""
+    ``lazy`` (not in the paper; G_MAM's default): a child's transition is planned only when the
+    child is chosen, not when it is generated, as lazy weighted A* and LazyPRM defer their
+    edges.  A generated child enters the open set through a *pending* edge whose cost is a lower
+    bound of the transition's (every moving arm's straight joint-space motion at its velocity
+    limits, one arm after another).  When the node chosen next is best reached through a pending
+    edge, that edge's motion is planned (Find_Path) and the node is reached for real, or the
+    edge dropped; only a node reached for real is expanded.  Most generated children are never
+    chosen, so most motions are never planned.  With ``lazy`` False every child's motion is
+    planned when it is generated, as Alg. 2 does.
+
+    ``heuristic_weight`` (not in the paper): until the first plan the priority is
+    cost + (weight + expanded) * h; the paper's is weight 1.
+
+    ``planning_time`` (planner.planning_time; not in the paper): seconds from the query's
+    start.  0 returns the first verified plan, as Alg. 2 does.  Otherwise the search goes on
+    until that time, looking for cheaper plans: it takes the open node of least
+    cost + (1 + expanded) * w * h (w = REFINE_HEURISTIC_WEIGHT), every cheaper plan it
+    reaches is verified like the first, and the best plan is returned.  It stops early when no
+    cheaper plan can exist over its graph: when every open node is exhausted or its cost, plus
+    the least time its arms need to get home (a lower bound of what any plan from it still
+    costs), is no less than the best plan's.  A search past its timeout, or cancelled
+    (``Deadline.cancel``), returns its best plan too.  ``progress`` is called with a
+    :class:`Progress` at every better plan and at least every PROGRESS_PERIOD s."""
 
     method = "gmam"
 
     def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None,
-                 shortcut: bool = True, refine_factor: float = 0.0):
+                 shortcut: bool = True, planning_time: float = 0.0, lazy: bool = True,
+                 heuristic_weight: float = 1.0, progress: Callable[[Progress], None] | None = None):
         self.ex, self.h, self.max_expansions = expander, heuristic, max_expansions
         self.shortcut = shortcut
-        self.refine_factor = float(refine_factor)
+        self.planning_time = float(planning_time)
+        self.lazy = lazy
+        self.heuristic_weight = float(heuristic_weight)
+        self.progress = progress
         self.expansions = 0
+        self.evaluations = 0  # pending edges planned (lazy)
 
     def _verify(self, goal: Node) -> Node | None:
         return verify_chain(self.ex, goal)
 
     def run(self, t0: float | None = None, checks0: int | None = None) -> SearchResult:
         """``t0`` / ``checks0``: when the query's online work began (time.monotonic()) and the
-        workcell's check count then (default: now); search_time and collision_checks count
-        from there."""
+        workcell's check count then (default: now); search_time, the planning time and
+        collision_checks count from there."""
         ex = self.ex
         t0 = time.monotonic() if t0 is None else t0
         checks0 = ex.ctx.wc.checks if checks0 is None else checks0
+        budget_end = t0 + self.planning_time
         stats = PlanStatistics(method=self.method)
         start = ex.start_node()
         start.h = self.h(start)
         open_set: list[Node] = [start]
         exhausted: set[int] = set()
         goal: Node | None = None
-        # the cheapest verified plan so far: its cost and its steps (the tree may change after)
-        best: tuple[float, list] | None = None
-        refine_left = 0
+        best: FoundPlan | None = None  # the best plan so far, as returned
+        bound = math.inf  # the cost over the search's graph of the cheapest verified plan
         w = REFINE_HEURISTIC_WEIGHT
+        # lazy: child serial -> its pending edges [(lower bound of the transition, parent, candidate)]
+        pending: dict[int, list[tuple[float, Node, Candidate]]] = {}
+        lower_bound, home_bound = ex.find.lower_bound, ex.find.home_bound
+        last_report = [time.monotonic()]
 
-        def best_plan() -> SearchResult:
-            return solved(ex, best[1], stats, t0, checks0, self.expansions, shortcut=self.shortcut)
+        def report(now: float) -> None:
+            last_report[0] = now
+            if self.progress is not None:
+                self.progress(Progress(now - t0, self.expansions, best, stats.improvements))
+
+        def tentative(n: Node) -> tuple[float, tuple | None]:
+            """n's least cost over its real edge and its pending ones, and the pending edge
+            that gives it (None: the real one)."""
+            cost, via = n.cost, None
+            for edge in pending.get(n.serial, ()):
+                c = edge[1].cost + edge[0]
+                if c < cost:
+                    cost, via = c, edge
+            return cost, via
+
+        def reach(u: Node, o: Node, tr) -> Node | None:
+            """o reached from u by tr; returns a goal node this reaches (below o), if any."""
+            reparent(o, u, tr)
+            found = None
+            # o may bring back a subtree cut off by a failed verification, and with it a goal
+            # node reached before: that counts as found
+            for m in update_cost(o):
+                if ex.is_goal(m) and (found is None or m.cost < found.cost) and m.cost < bound - COST_EPS:
+                    found = m
+            return found
+
+        def enter(o: Node) -> None:
+            if o.serial not in in_open:
+                in_open.add(o.serial)
+                o.h = self.h(o)  # priority (1 + o.expanded) * h(o) is formed at selection
+                open_set.append(o)
+
+        def result() -> SearchResult:
+            return finish(ex, best, stats, t0, checks0, self.expansions)
 
         in_open = {start.serial}
         rejected: set[tuple[int, int]] = set()  # (parent, child) whose motion failed verification
@@ -111,65 +184,87 @@ class GmamSearch:
                 if goal is not None:
                     bad = self._verify(goal)
                     if bad is None:
+                        bound = goal.cost
+                        plan = assemble(ex, steps_to(goal), self.shortcut)
+                        now = time.monotonic()
                         if best is None:
-                            stats.first_plan_time = time.monotonic() - t0
+                            stats.first_plan_time = now - t0
                             stats.first_path_duration = found_cost(ex, steps_to(goal)[1])
-                            refine_left = round(self.refine_factor * self.expansions)
-                        else:
-                            stats.refinements += 1
-                        best = (goal.cost, steps_to(goal))
+                        if best is None or plan.path_duration < best.path_duration - COST_EPS:
+                            if best is not None:
+                                stats.improvements += 1
+                            else:  # from now on the budget's end stops a motion query midway too
+                                ex.ctx.deadline.shorten(budget_end)
+                            best = plan
+                            stats.improve(now - t0, plan.path_duration)
+                            report(now)
                     else:
                         rejected.add((bad.parent.serial, bad.serial))
                         invalidate(bad)
                     goal = None
-                if best is not None and refine_left <= 0:
-                    return best_plan()
+                now = time.monotonic()
+                if best is not None and now >= budget_end:
+                    return result()
+                if now - last_report[0] >= PROGRESS_PERIOD:
+                    report(now)
                 ex.ctx.deadline.check()
-                bound = math.inf if best is None else best[0] - COST_EPS
-                live = [n for n in open_set if n.serial not in exhausted and not math.isinf(n.cost)
-                        and (best is None or n.cost + w * n.h < bound)]
+                live = []
+                for n in open_set:
+                    cost, via = tentative(n)
+                    if math.isinf(cost) or (n.serial in exhausted and via is None):
+                        continue
+                    if best is not None and cost + home_bound(n) >= bound - COST_EPS:
+                        continue  # no plan through n can be cheaper: n is out for good
+                    live.append((cost, via, n))
                 if not live or (self.max_expansions is not None and self.expansions >= self.max_expansions):
                     if best is not None:
-                        return best_plan()
+                        return result()
                     return unsolved(ex, stats, Status.UNREACHABLE,
                                     f"search space exhausted after {self.expansions} expansions "
                                     f"({len(open_set)} "
                                     f"nodes): no plan over the precomputed poses and grasps; "
                                     f"{ex.find.failure_summary()}", t0, checks0, self.expansions)
-                hw = 1.0 if best is None else w
-                u = min(live, key=lambda n: (n.cost + (1 + n.expanded) * hw * n.h, n.serial))
+                hw, eps = (1.0, self.heuristic_weight) if best is None else (w, 1.0)
+                cost, via, u = min(live, key=lambda t: (t[0] + (eps + t[2].expanded) * hw * t[2].h,
+                                                        t[2].serial))
+                if via is not None:  # u is best reached through a pending edge: plan its motion now
+                    pending[u.serial].remove(via)
+                    _, parent, cand = via
+                    self.evaluations += 1
+                    tr = ex.find.transition(parent, u, cand)
+                    if tr is not None and parent.cost + tr.cost < u.cost:
+                        goal = reach(parent, u, tr) or goal
+                    continue
                 kids = ex.children(u)
                 if not kids:
                     exhausted.add(u.serial)
                 for o, cand in kids:
                     if (u.serial, o.serial) in rejected:
                         continue
+                    if self.lazy:
+                        estimate = lower_bound(u, o)
+                        if u.cost + estimate < tentative(o)[0]:
+                            pending.setdefault(o.serial, []).append((estimate, u, cand))
+                            enter(o)
+                        continue
                     tr = ex.find.transition(u, o, cand)
                     if tr is None:
                         continue
                     if u.cost + tr.cost < o.cost:
-                        reparent(o, u, tr)
-                        o.h = self.h(o)  # priority (1 + o.expanded) * h(o) is formed at selection
-                        if o.serial not in in_open:
-                            in_open.add(o.serial)
-                            open_set.append(o)
-                        # o may bring back a subtree cut off by a failed verification,
-                        # and with it a goal node reached before: that counts as found
-                        for m in update_cost(o):
-                            if ex.is_goal(m) and (goal is None or m.cost < goal.cost) and m.cost < bound:
-                                goal = m
+                        enter(o)
+                        found = reach(u, o, tr)
+                        if found is not None and (goal is None or found.cost < goal.cost):
+                            goal = found
                 u.expanded += 1
                 self.expansions += 1
-                if best is not None:
-                    refine_left -= 1
-        except SearchTimeout:
+        except SearchTimeout as exc:
             if best is not None:
-                return best_plan()
-            return unsolved(ex, stats, Status.TIMEOUT, f"timed out after {ex.ctx.deadline.elapsed():.2f} s "
-                                                       f"({self.expansions} expansions, {len(open_set)} "
-                                                       f"nodes); "
-                                                       f"{ex.find.failure_summary(exhausted=False)}",
+                return result()
+            status, what = (Status.CANCELED, "cancelled") if exc.cancelled else (Status.TIMEOUT, "timed out")
+            return unsolved(ex, stats, status, f"{what} after {ex.ctx.deadline.elapsed():.2f} s "
+                                               f"({self.expansions} expansions, {len(open_set)} nodes); "
+                                               f"{ex.find.failure_summary(exhausted=False)}",
                             t0, checks0, self.expansions)
 
 
-__all__ = ["COST_EPS", "GmamSearch", "REFINE_HEURISTIC_WEIGHT", "verify_chain"]
+__all__ = ["COST_EPS", "GmamSearch", "PROGRESS_PERIOD", "Progress", "REFINE_HEURISTIC_WEIGHT", "verify_chain"]

@@ -6,7 +6,7 @@ time-parameterised :class:`Trajectory` over the joints of every arm.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, Sequence
 
 import numpy as np
@@ -85,22 +85,43 @@ class PlanStatistics:
     found_path_duration: float = 0.0
     shortcuts: int = 0
     # the first verified plan (s from the query's start, and its path as found) and the
-    # cheaper plans found after it (planner.refine_factor)
+    # better plans found after it within the planning time (planner.planning_time)
     first_plan_time: float = 0.0
     first_path_duration: float = 0.0
-    refinements: int = 0
+    improvements: int = 0
+    # every better plan as it was found: s from the query's start, and its path_duration (the
+    # plan as returned then); times increase, paths decrease, the last is the plan's
+    improvement_times: list[float] = field(default_factory=list)
+    improvement_path_durations: list[float] = field(default_factory=list)
+
+    def improve(self, at: float, path_duration: float) -> None:
+        """Record a better plan found ``at`` s from the query's start."""
+        self.improvement_times.append(float(at))
+        self.improvement_path_durations.append(float(path_duration))
+
+    @property
+    def anytime(self) -> list[tuple[float, float]]:
+        """(seconds, path_duration) of every better plan, in the order found."""
+        return list(zip(self.improvement_times, self.improvement_path_durations))
+
+
+def _converter(f) -> Any:
+    """How a PlanStatistics field's value is made from a message's (or the dataclass's) one."""
+    if f.default_factory is not MISSING:  # the float64[] fields
+        return lambda v: [float(x) for x in v]
+    return type(f.default)
 
 
 def statistics_fields(s: PlanStatistics) -> dict:
     """``s`` as the fields of the ``gmam_msgs/PlanStatistics`` message (the live service's
     message class and the bags' typestore class take the same keywords)."""
-    return {f.name: type(f.default)(getattr(s, f.name)) for f in fields(PlanStatistics)}
+    return {f.name: _converter(f)(getattr(s, f.name)) for f in fields(PlanStatistics)}
 
 
 def statistics_from(msg: Any) -> PlanStatistics:
     """The inverse, from either message class; a field that an older bag's message lacks
     keeps its default."""
-    return PlanStatistics(**{f.name: type(f.default)(getattr(msg, f.name))
+    return PlanStatistics(**{f.name: _converter(f)(getattr(msg, f.name))
                              for f in fields(PlanStatistics) if hasattr(msg, f.name)})
 
 

@@ -7,3 +7,4 @@ float64 timeout
 uint32 seed
 sensor_msgs/JointState start_state
 string start_holding
+float64 planning_time

@@ -16,8 +16,13 @@ uint32 found_transitions
 float64 found_path_duration
 uint32 shortcuts
 # Seconds from the query's start to the first verified plan, and that plan's path as found;
-# then how many cheaper plans the refinement found after it (planner.refine_factor; 0 for the
-# other methods, whose first plan is their plan).
+# then how many better plans the search found after it within planner.planning_time (0 for
+# the other methods, whose first plan is their plan).
 float64 first_plan_time
 float64 first_path_duration
-uint32 refinements
+uint32 improvements
+# Every better plan as it was found: seconds from the query's start, and its path_duration
+# (the plan as it would have been returned then).  Times increase, paths decrease, and the
+# last path is path_duration.
+float64[] improvement_times
+float64[] improvement_path_durations
