@@ -229,6 +229,9 @@ def _call_action(args: argparse.Namespace, cell: Cell | None, start, goal, field
             if res.status != Status.NOT_READY or time.monotonic() > deadline:
                 break
             time.sleep(1.0)
+        if goal_status == GoalStatus.STATUS_ABORTED:
+            print("gmam plan: the planner aborted the goal (its log says why)")
+            return None
         if goal_status == GoalStatus.STATUS_CANCELED:
             print("gmam plan: cancelled; " + ("the best plan found so far:" if res.success
                                               else "no plan yet"))

@@ -210,9 +210,9 @@ class PlannerNode(Node):
         response or the result), recording the plan when asked; never raises."""
         if self.planner is None:
             return self._not_ready(out)
-        request = request_from_msg(msg)
         t0 = time.monotonic()
         try:
+            request = request_from_msg(msg)
             with self._planning:
                 result: PlanResult = self.planner.plan(request, progress, cancel)
             fill_answer(out, result)
@@ -229,7 +229,7 @@ class PlannerNode(Node):
                 self.get_logger().error(f"bag not written: {exc!r}")
                 out.bag_error = str(exc) or type(exc).__name__
                 out.message += f"; bag not written: {out.bag_error}"
-        self.get_logger().info(f"{request.method} request (seed {msg.seed}): {out.message} "
+        self.get_logger().info(f"{msg.method or 'gmam'} request (seed {msg.seed}): {out.message} "
                                f"[{time.monotonic() - t0:.2f} s]")
         return out
 
