@@ -217,7 +217,8 @@ def fill_response(response: Any, plan: Plan, frame_id: str = "world") -> Any:
 def request_from_msg(msg: Any) -> PlanningRequest:
     """The :class:`~gmam_planner.planner.PlanningRequest` of a ``PlanManipulation`` service
     request or action goal (the same fields)."""
-    from gmam_planner.planner.request import PlanningRequest  # the planner is heavy; the bags' readers need none
+    # here, not at the top: the bag readers use this module and need none of the planner
+    from gmam_planner.planner.request import PlanningRequest
     return PlanningRequest(
         object_start=raw_pose_from_msg(msg.object_start), object_goal=raw_pose_from_msg(msg.object_goal),
         goal_tolerance=msg.goal_tolerance, method=msg.method or "gmam", timeout=msg.timeout, seed=msg.seed,

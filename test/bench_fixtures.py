@@ -59,7 +59,7 @@ def recompute(rows: list[dict], methods) -> dict:
         if solved and all(r.get("first_plan_time") is not None for r in solved):
             expected[m]["median_first_plan_time"] = pystats.median([r["first_plan_time"] for r in solved])
             expected[m]["mean_first_path_duration"] = mean("first_path_duration")
-            expected[m]["mean_refinements"] = mean("refinements")
+            expected[m]["mean_improvements"] = mean("improvements")
         if solved and all(r.get("stages") is not None for r in solved):
             kinds = {k for r in solved for k in r["stages"]}
             expected[m]["mean_stages"] = {

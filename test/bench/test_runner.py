@@ -41,10 +41,14 @@ def test_results_schema(small_bench):
             assert r["found_transitions"] >= r["transitions"]
             assert r["found_path_duration"] >= r["path_duration"] - 1e-6
             assert r["shortcuts"] == 0 or r["method"] == "gmam"
-            # the refinement (G_MAM only) never returns a costlier plan than its first
+            # a search on after the first plan (G_MAM only) never returns a costlier one
             assert 0 < r["first_plan_time"] <= r["search_time"]
             assert r["first_path_duration"] >= r["found_path_duration"] - 1e-6
-            assert r["refinements"] == 0 or r["method"] == "gmam"
+            assert r["improvements"] == 0 or r["method"] == "gmam"
+            # every better plan, in time order; the last is the row's
+            times, paths = zip(*r["anytime"])
+            assert list(times) == sorted(times) and list(paths) == sorted(paths, reverse=True)
+            assert paths[-1] == pytest.approx(r["path_duration"]) and times[0] == r["first_plan_time"]
             assert_stages_add_up(r)
         else:
             assert r["path_duration"] is None and r["transitions"] is None and r["stages"] is None
@@ -65,7 +69,9 @@ def test_results_schema(small_bench):
     assert all(meta["versions"].values())
     assert {"platform", "cpu_model", "cores", "memory_bytes"} <= set(meta["machine"])
     assert meta["command"].startswith("gmam bench") and meta["wall_time"] > 0
-    assert meta["refine_factor"] == 3.0 and meta["overlap_motions"] is False  # the cell's planner settings
+    # the cell's planner settings
+    assert meta["planning_time"] == 0.0 and meta["anytime"] is False and meta["overlap_motions"] is False
+    assert meta["lazy_search"] is True
     assert meta["clearance"] == 0.0 and meta["arm_clearance"] == 0.0
     warm = meta["warm_cache"]  # filled once by the parent, loaded by the workers before timing
     assert warm["used"] is True and warm["time"] >= 0 and warm["counts"]["ik"] > 0

@@ -184,11 +184,21 @@ def test_check_resolution_is_the_plan_checkers_step_and_no_preprocessing_setting
     assert cell.planner.check_resolution == 0.002 and cell.digest() == shipped.digest()
 
 
-def test_refine_factor_defaults_to_three_and_is_no_preprocessing_setting(tmp_path):
+def test_planning_time_defaults_to_the_first_plan_and_is_no_preprocessing_setting(tmp_path):
     shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
-    assert shipped.planner.refine_factor == 3.0
-    cell = load_cell(_shelves_with(tmp_path, refine_factor=0), require_geometry=True)
-    assert cell.planner.refine_factor == 0.0 and cell.digest() == shipped.digest()
+    assert shipped.planner.planning_time == 0.0  # Alg. 2: the first plan, as soon as found
+    cell = load_cell(_shelves_with(tmp_path, planning_time=2.5), require_geometry=True)
+    assert cell.planner.planning_time == 2.5 and cell.digest() == shipped.digest()
+
+
+def test_lazy_search_is_on_by_default_a_bool_and_no_preprocessing_setting(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.lazy_search is True
+    cell = load_cell(_shelves_with(tmp_path, lazy_search=False), require_geometry=True)
+    assert cell.planner.lazy_search is False and cell.digest() == shipped.digest()
+    with pytest.raises(ParameterError) as info:
+        load_cell(_shelves_with(tmp_path, lazy_search="maybe"), require_geometry=True)
+    assert info.value.name == "planner.lazy_search" and "true or false" in str(info.value)
 
 
 def test_overlap_motions_is_off_by_default_a_bool_and_no_preprocessing_setting(tmp_path):
@@ -202,9 +212,9 @@ def test_overlap_motions_is_off_by_default_a_bool_and_no_preprocessing_setting(t
 
 
 @pytest.mark.parametrize("name,value,fragment", [
-    ("refine_factor", -1.0, "must be >= 0.0"),
-    ("refine_factor", 500.0, "must be <= 100.0"),
-    ("refine_factor", "more", "expected a number"),
+    ("planning_time", -1.0, "must be >= 0.0"),
+    ("planning_time", 1e5, "must be <= 3600"),
+    ("planning_time", "more", "expected a number"),
     ("check_resolution", 0.0, "must be >= 0.0001"),
     ("check_resolution", 0.1, "must be <= 0.05"),  # coarser than the search's own step
     ("check_resolution", "fine", "expected a number"),

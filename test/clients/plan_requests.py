@@ -88,7 +88,7 @@ def main() -> int:
                         "path_duration": res.statistics.path_duration,
                         "first_path_duration": res.statistics.first_path_duration,
                         "found_path_duration": res.statistics.found_path_duration,
-                        "refinements": res.statistics.refinements}
+                        "improvements": res.statistics.improvements}
     if res.success:
         plan = plan_from_response(res)
         np.savez(out_dir / "plan.npz", times=plan.trajectory.times, positions=plan.trajectory.positions,
@@ -137,10 +137,19 @@ def main() -> int:
     results["after_params"] = {"success": res.success, "waits": [] if tr is None else [
         float(tr.times[i] - tr.times[i - 1]) for i in range(1, len(tr.times))
                 if tr.holding[i] != tr.holding[i - 1]]}
-    # refine_factor 0: the first plan, as the paper's Alg. 2 returns it
-    results["params"]["refine"] = set_parameter(node, "planner_node", "planner.refine_factor", 0.0)
+    # planner.planning_time set at run time: the same query searched on after its first plan
+    results["params"]["budget"] = set_parameter(node, "planner_node", "planner.planning_time", 10.0)
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
-    results["first_only"] = {"success": res.success, "refinements": res.statistics.refinements,
+    results["anytime"] = {"success": res.success, "improvements": res.statistics.improvements,
+                          "first_path_duration": res.statistics.first_path_duration,
+                          "path_duration": res.statistics.path_duration,
+                          "anytime": list(zip(res.statistics.improvement_times,
+                                              res.statistics.improvement_path_durations))}
+    # and back to 0: the first plan, as the paper's Alg. 2 returns it
+    results["params"]["budget_off"] = set_parameter(node, "planner_node", "planner.planning_time", 0.0)
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
+    results["first_only"] = {"success": res.success, "improvements": res.statistics.improvements,
+                             "path_duration": res.statistics.path_duration,
                              "found_path_duration": res.statistics.found_path_duration,
                              "first_path_duration": res.statistics.first_path_duration,
                              "transitions": [(t.kind, list(t.arms)) for t in res.transitions],

@@ -37,8 +37,10 @@ def session(tmp_path_factory, ros_env):
     query.write_text(json.dumps({"start": start.as_list(), "goal": goal.as_list()}))
     log = tmp / "nodes.log"
     with open(log, "w") as out, Launch(PARAMS, out=out, env=ros_env) as launch:
-        client = subprocess.run([sys.executable, str(ROOT / "test" / "clients" / "plan_action.py"), str(query),
-                                 str(tmp), str(BUDGET)], env=ros_env, capture_output=True, text=True, timeout=900)
+        client = subprocess.run([sys.executable, str(ROOT / "test" / "clients" / "plan_action.py"),
+                                 str(query),
+                                 str(tmp), str(BUDGET)], env=ros_env, capture_output=True, text=True,
+                                timeout=900)
         alive = all(p.poll() is None for p in launch.procs.values())
     assert client.returncode == 0, client.stderr[-3000:] + log.read_text()[-3000:]
     seen = json.loads(client.stdout.strip().splitlines()[-1])
@@ -71,7 +73,8 @@ def test_the_result_is_the_last_feedbacks_best_plan_and_passes_the_plan_check(se
     assert a["transitions"] == last["best_transitions"]
     assert a["improvements"] == last["improvements"]
     z = np.load(tmp / "plan.npz")
-    traj = Trajectory(list(z["joint_names"]), z["times"], z["positions"], z["object_poses"], list(z["holding"]))
+    traj = Trajectory(list(z["joint_names"]), z["times"], z["positions"], z["object_poses"],
+                      list(z["holding"]))
     problems = check_plan(cell, wc, artifacts.home, Plan([], traj, PlanStatistics()), start, goal,
                           cell.planner.goal_tolerance)
     assert not problems, problems[:10]

@@ -250,12 +250,16 @@ def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(sessi
     after = results["after_params"]
     assert after["success"] and after["waits"]
     assert after["waits"] == pytest.approx([0.6] * len(after["waits"]), abs=1e-6)
-    # planner.refine_factor 0: the same query's first plan, not refined
-    assert params["refine"] == {"ok": True, "reason": ""}, params
-    first, refined = results["first_only"], results["solve"]
-    assert first["success"] and first["refinements"] == 0
-    assert first["found_path_duration"] == pytest.approx(refined["first_path_duration"])
-    assert refined["found_path_duration"] <= refined["first_path_duration"] + 1e-9
+    # planner.planning_time set at run time: the same first plan, then never a longer one
+    assert params["budget"] == params["budget_off"] == {"ok": True, "reason": ""}, params
+    first, anytime = results["first_only"], results["anytime"]
+    assert first["success"] and first["improvements"] == 0
+    assert first["found_path_duration"] == pytest.approx(results["solve"]["found_path_duration"])
+    assert anytime["success"]
+    assert anytime["first_path_duration"] == pytest.approx(first["found_path_duration"])
+    assert anytime["path_duration"] <= first["path_duration"] + 1e-9
+    assert len(anytime["anytime"]) == anytime["improvements"] + 1
+    assert anytime["anytime"][-1][1] == pytest.approx(anytime["path_duration"])
     # planner.overlap_motions true: the same plan, executed with overlapping arm motions
     assert params["overlap"] == {"ok": True, "reason": ""}, params
     overlapped = results["overlapped"]

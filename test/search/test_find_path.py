@@ -24,7 +24,7 @@ from planning_fixtures import TIMEOUT, check_plan
 def test_plans_are_collision_free_at_the_cells_check_resolution(setup):
     """planner.check_resolution is the step the returned plan is verified at. Query 15 of the
     shelves bench (seed 0) is solved at the default 0.01 rad with a finger grazing the object
-    0.4 mm deep between two of those samples (its first plan: no refinement); verified at
+    0.4 mm deep between two of those samples (its first plan); verified at
     0.002 rad, its plan is clear there."""
     import dataclasses
 
@@ -32,8 +32,7 @@ def test_plans_are_collision_free_at_the_cells_check_resolution(setup):
     cell, wc, artifacts, planner, _ = setup
     start, goal = random_queries(cell, wc, 16, seed=0)[15]
     request = PlanningRequest(start, goal, 0.0, "gmam", TIMEOUT, plan_seed(0, 15))
-    cells = {res: dataclasses.replace(cell, planner=dataclasses.replace(cell.planner, check_resolution=res,
-                                                                          refine_factor=0.0))
+    cells = {res: dataclasses.replace(cell, planner=dataclasses.replace(cell.planner, check_resolution=res))
              for res in (0.01, 0.002)}
     plans = {res: Planner(c, wc, planner.automaton, artifacts).plan(request).plan for res, c in cells.items()}
     tol = cell.planner.goal_tolerance

@@ -381,7 +381,6 @@ CLEARANCE = 0.01
 def _padded_cell(tmp_path_factory, name: str):
     doc = yaml.safe_load((CONFIG / "shelves.yaml").read_text())
     doc["/**"]["ros__parameters"]["collision"] = {name: CLEARANCE}
-    doc["/**"]["ros__parameters"]["planner"]["refine_factor"] = 0  # the first plan: sooner
     path = tmp_path_factory.mktemp(name) / "shelves.yaml"
     path.write_text(yaml.safe_dump(doc))
     cell = load_cell(path, require_geometry=True)
@@ -404,7 +403,7 @@ def _plan_both(cell, wc, query, request_seed):
     seed, index = query
     start, goal = random_queries(cell, wc, index + 1, seed=seed)[index]
     request = PlanningRequest(start, goal, 0.0, "gmam", 40.0, request_seed)
-    plain_cell = dataclasses.replace(plain_cell, planner=cell.planner)  # refine_factor 0 too
+    plain_cell = dataclasses.replace(plain_cell, planner=cell.planner)  # the same planner settings
     plain = Planner(plain_cell, plain_wc, automaton, plain_artifacts).plan(request)
     assert plain.status == Status.SUCCESS, plain.message
     planner = Planner(cell, wc, automaton, artifacts)
