@@ -120,10 +120,13 @@ class MessageBuilder:
                 position=np.asarray(list(_field(request, "start_joint_positions", ()) or ()),
                                     dtype=np.float64),
                 velocity=self.empty, effort=self.empty),
-            start_holding=str(_field(request, "start_holding", "") or ""))
+            start_holding=str(_field(request, "start_holding", "") or ""),
+            planning_time=float(_field(request, "planning_time", 0.0) or 0.0))
 
     def statistics(self, s: PlanStatistics) -> Any:
-        return self.PlanStatistics(**statistics_fields(s))
+        # rosbags serialises a float64[] from a numpy array (rclpy takes the list as it is)
+        return self.PlanStatistics(**{k: np.asarray(v, dtype=np.float64) if isinstance(v, list) else v
+                                      for k, v in statistics_fields(s).items()})
 
     def transition(self, t: ModeTransition) -> Any:
         return self.ModeTransition(kind=t.kind, arms=list(t.arms), from_state=t.from_state,

@@ -88,9 +88,6 @@ class GmamSearch:
     chosen, so most motions are never planned.  With ``lazy`` False every child's motion is
     planned when it is generated, as Alg. 2 does.
 
-    ``heuristic_weight`` (not in the paper): until the first plan the priority is
-    cost + (weight + expanded) * h; the paper's is weight 1.
-
     ``planning_time`` (planner.planning_time; not in the paper): seconds from the query's
     start.  0 returns the first verified plan, as Alg. 2 does.  Otherwise the search goes on
     until that time, looking for cheaper plans: it takes the open node of least
@@ -106,12 +103,11 @@ class GmamSearch:
 
     def __init__(self, expander: Expander, heuristic: AutomatonHeuristic, max_expansions: int | None = None,
                  shortcut: bool = True, planning_time: float = 0.0, lazy: bool = True,
-                 heuristic_weight: float = 1.0, progress: Callable[[Progress], None] | None = None):
+                 progress: Callable[[Progress], None] | None = None):
         self.ex, self.h, self.max_expansions = expander, heuristic, max_expansions
         self.shortcut = shortcut
         self.planning_time = float(planning_time)
         self.lazy = lazy
-        self.heuristic_weight = float(heuristic_weight)
         self.progress = progress
         self.expansions = 0
         self.evaluations = 0  # pending edges planned (lazy)
@@ -224,8 +220,8 @@ class GmamSearch:
                                     f"({len(open_set)} "
                                     f"nodes): no plan over the precomputed poses and grasps; "
                                     f"{ex.find.failure_summary()}", t0, checks0, self.expansions)
-                hw, eps = (1.0, self.heuristic_weight) if best is None else (w, 1.0)
-                cost, via, u = min(live, key=lambda t: (t[0] + (eps + t[2].expanded) * hw * t[2].h,
+                hw = 1.0 if best is None else w  # Alg. 2's priority until the first plan
+                cost, via, u = min(live, key=lambda t: (t[0] + (1 + t[2].expanded) * hw * t[2].h,
                                                         t[2].serial))
                 if via is not None:  # u is best reached through a pending edge: plan its motion now
                     pending[u.serial].remove(via)
