@@ -36,7 +36,7 @@ from ..trajectory.plan import PlanStatistics
 from .assembly import FoundPlan, SearchResult, assemble, finish, found_cost, unsolved
 from .expansion import Expander
 from .heuristic import AutomatonHeuristic
-from .nodes import Candidate, Node
+from .nodes import Candidate, Node, Transition
 from .query import SearchTimeout
 from .tree import invalidate, reparent, steps_to, trace, update_cost
 
@@ -152,7 +152,7 @@ class GmamSearch:
                     cost, via = c, edge
             return cost, via
 
-        def reach(u: Node, o: Node, tr) -> Node | None:
+        def reach(u: Node, o: Node, tr: Transition) -> Node | None:
             """o reached from u by tr; returns a goal node this reaches (below o), if any."""
             reparent(o, u, tr)
             found = None
