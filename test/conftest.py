@@ -232,6 +232,29 @@ def small_bench(tmp_path_factory):
     return params, out, doc
 
 
+# ---- a Dask cluster of local processes (test/bench/, test/preprocessing/) -------------------
+
+@pytest.fixture(scope="session")
+def dask_cluster(tmp_path_factory):
+    """A scheduler and two workers (w1, w2), each a process of its own: a DaskProcesses."""
+    from cluster_fixtures import DaskProcesses
+    cluster = DaskProcesses(tmp_path_factory.mktemp("dask"), workers=2)
+    yield cluster
+    cluster.close()
+
+
+@pytest.fixture()
+def in_process():
+    """A Client of a scheduler and one worker in this process (threads: a module patched here
+    is patched on the worker), for the error paths."""
+    from distributed import Client, LocalCluster
+
+    from cluster_fixtures import IN_PROCESS
+    with LocalCluster(n_workers=1, threads_per_worker=1, **IN_PROCESS) as lc, \
+            Client(lc, set_as_default=False) as client:
+        yield client
+
+
 # ---- plan bags (test/bags/, test/cli/, test/ros/) -------------------------------------------
 
 @pytest.fixture()

@@ -39,6 +39,8 @@ class BenchConfig:
     # s, every request's planning_time (gmam bench --anytime T); None = the cell's
     # planner.planning_time
     anytime: float | None = None
+    # tcp://HOST:PORT of a Dask scheduler whose workers solve the tasks (gmam bench --scheduler)
+    scheduler: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -83,6 +85,12 @@ def validate(config: BenchConfig) -> Cell:
     if config.check_resolution is not None:
         from ..trajectory.check import check_resolution
         config.check_resolution = check_resolution("--check-resolution", config.check_resolution)
+    if config.scheduler is not None:
+        from ..util.dask_client import check_address
+        if config.via_service:
+            raise ParameterError("--scheduler", config.scheduler, "the cluster's workers plan, not the ROS "
+                                                                  "service: not with --via-service")
+        config.scheduler = check_address(config.scheduler)
     config.methods = parse_methods(config.methods)
     if config.jobs is None:
         config.jobs = min(os.cpu_count() or 1, MAX_JOBS)
@@ -99,7 +107,9 @@ def validate(config: BenchConfig) -> Cell:
         raise
     if config.check_resolution is None:
         config.check_resolution = cell.planner.check_resolution
-    if not config.via_service:  # the workers load (or save) the artifacts and the warm cache there
+    if not config.via_service and config.scheduler is None:
+        # the workers load (or save) the artifacts and the warm cache there (a cluster's, on
+        # their own machines)
         from ..preprocessing.pipeline import check_cache_dir
         check_cache_dir("--cache-dir" if config.cache_dir else "preprocessing.cache_dir", cell,
                         config.cache_dir)

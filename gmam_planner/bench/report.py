@@ -110,6 +110,7 @@ def summary_markdown(doc: dict, plots: Sequence[str] = ()) -> str:
              f"query, "
              f"methods {', '.join(methods)}, "
              + ("through the ROS service" if meta.get("via_service")
+                else f"{meta['jobs']} Dask worker(s) at {meta['dask']['scheduler']}" if meta.get("dask")
                 else f"{meta['jobs']} worker process(es)") + ".",
              "", "Laid out like Fig. 12 of Dobson & Bekris (IROS 2015). As in the paper, the means are over "
                  "the "

@@ -19,6 +19,7 @@ CLI, so that this module never imports ROS.  The rows and statistics are :mod:`.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -40,6 +41,7 @@ if TYPE_CHECKING:
     from ..cell.geometry import Pose
     from ..cell.model import Cell
     from ..preprocessing.artifacts import Artifacts
+    from .cluster import ClusterBench
 
 # (config, queries, output directory) -> one row per (query, method), in order
 Solver = Callable[["BenchConfig", Sequence[tuple["Pose", "Pose"]], Path], list[dict]]
@@ -79,14 +81,17 @@ def machine_info() -> dict:
 
 
 def meta(config: BenchConfig, cell: Cell, wall_time: float, started: float, preprocessing: dict | None,
-         warm: dict | None = None) -> dict:
+         warm: dict | None = None, cluster: dict | None = None) -> dict:
+    jobs = 1 if config.via_service else cluster["workers"] if cluster else config.jobs
     return {
         "cell": cell.name, "params_file": str(config.params),
         "params_sha256": hashlib.sha256(Path(config.params).read_bytes()).hexdigest(),
         "cell_digest": cell.digest(),
         "seed": config.seed, "queries": config.queries, "timeout": float(config.timeout),
-        "methods": list(config.methods), "jobs": config.jobs if not config.via_service else 1,
-        "via_service": config.via_service, "checked": config.check,
+        "methods": list(config.methods), "jobs": jobs,
+        "via_service": config.via_service,
+        # gmam bench --scheduler: the cluster's address, workers, rows per worker (else None)
+        "dask": cluster, "checked": config.check,
         **({"check_resolution": config.check_resolution} if config.check else {}),
         # s each request searched for better plans in (0: the first plan, as Alg. 2)
         "planning_time": config.anytime if config.anytime is not None else cell.planner.planning_time,
@@ -138,37 +143,63 @@ def fill_warm_cache(cell: Cell, artifacts: Artifacts, config: BenchConfig) -> di
 def run_bench(config: BenchConfig, write: bool = True, solver: Solver | None = None) -> dict:
     """Validate, generate the queries, solve them, summarise; writes the outputs when ``write``.
 
-    ``solver`` solves the queries: :func:`solve_in_process` by default.  With
+    With ``config.scheduler`` the workers of that Dask cluster solve them (:mod:`.cluster`),
+    each machine's cache filled by its workers.  Else ``solver`` solves the queries:
+    :func:`solve_in_process` by default.  With
     ``config.via_service`` it must be given, :func:`gmam_planner.ros.service_bench.solve_via_service`
     (the CLI passes it): the bench itself never imports ROS.
     """
     if config.via_service and solver is None:
         raise ValueError("via_service: pass solver=gmam_planner.ros.service_bench.solve_via_service")
+    existed = Path(config.out).exists()
     cell = validate(config)
     started, t0 = time.time(), time.monotonic()
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
+    cluster = None
+    if config.scheduler is not None:  # connect first: a bad address fails in seconds
+        from .cluster import open_cluster
+        try:
+            cluster = open_cluster(config, cell)
+        except BaseException:
+            if not existed:  # as a bad argument does, leave no (empty) output directory behind
+                with contextlib.suppress(OSError):
+                    Path(config.out).rmdir()
+            raise
+    try:
+        out = Path(config.out)
+        out.mkdir(parents=True, exist_ok=True)
+        return _run(config, cell, out, started, t0, write, solver, cluster)
+    finally:
+        if cluster is not None:
+            cluster.executor.close()
+
+
+def _run(config: BenchConfig, cell: Cell, out: Path, started: float, t0: float, write: bool,
+         solver: Solver | None, cluster: ClusterBench | None) -> dict:
     from ..preprocessing.pipeline import preprocess
     from ..world.workcell import Workcell
     from .queries import random_queries
     pre, warm = None, None
+    if cluster is not None:  # the workers fill their own machines' caches
+        pre, warm = cluster.prepare(config.progress)
     with quiet_stdout():
-        if not config.via_service:
+        if cluster is None and not config.via_service:
             # Fill the caches once here; the workers only load them.
             artifacts, report = preprocess(cell, cache_dir=config.cache_dir, progress=config.progress)
             pre = {"loaded_from_cache": report.loaded_from_cache, "time": report.total_time,
                    "key": report.key}
             warm = {"used": False} if config.cold else fill_warm_cache(cell, artifacts, config)
-        else:
+        elif cluster is None:
             warm = {"used": bool(cell.planner.warm_up), "by": "planner node (planner.warm_up)"}
         wc = Workcell(cell)
         try:
             queries = random_queries(cell, wc, config.queries, config.seed, progress=config.progress)
         finally:
             wc.close()
-    rows = (solver or solve_in_process)(config, queries, out)
+    rows = cluster.solve(config, queries) if cluster is not None else (solver or solve_in_process)(config,
+                                                                                                 queries, out)
     doc = {
-        "meta": meta(config, cell, time.monotonic() - t0, started, pre, warm),
+        "meta": meta(config, cell, time.monotonic() - t0, started, pre, warm,
+                     cluster.meta if cluster is not None else None),
         "queries": [{"index": i, "start": s.as_list(), "goal": g.as_list()} for i, (s,
                 g) in enumerate(queries)],
         "rows": rows,

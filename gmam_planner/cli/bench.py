@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 from ..cell.params import ParameterError
@@ -41,6 +42,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="search T s for better plans on every query (each request's planning_time; default "
                         "the cell's planner.planning_time); rows record every better plan found, and "
                         "summary.md plots the mean best path and the fraction solved against time")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="solve every (query, method) on the workers of this Dask scheduler instead of local "
+                        "worker processes (docs/benchmark.md: `dask scheduler`, then `dask worker "
+                        "tcp://HOST:8786 --nthreads 1` on each machine); search times are the workers'")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -54,10 +59,17 @@ def run(args: argparse.Namespace) -> int:
     if args.via_service and args.cache_dir:
         raise ParameterError("--cache-dir", args.cache_dir,
                              "the nodes use the cell's preprocessing.cache_dir; set it in the cell file")
+    if args.scheduler is not None and args.via_service:
+        raise ParameterError("--scheduler", args.scheduler,
+                             "the cluster's workers plan, not the ROS service: not with --via-service")
+    if args.scheduler is not None and args.jobs is not None:
+        raise ParameterError("--jobs", args.jobs, "with --scheduler the cluster's workers run the tasks "
+                                                  "(`dask worker --nworkers N`)")
     config = BenchConfig(params=args.params, queries=args.queries, seed=args.seed, timeout=args.timeout,
                          methods=args.methods, jobs=args.jobs, out=args.out, via_service=args.via_service,
                          cache_dir=args.cache_dir, progress=not args.no_progress, cold=args.cold,
-                         check=args.check, check_resolution=args.check_resolution, anytime=args.anytime)
+                         check=args.check, check_resolution=args.check_resolution, anytime=args.anytime,
+                         scheduler=args.scheduler)
     solver = None
     if args.via_service:
         from ..bags.names import writable_bag_dir
@@ -65,7 +77,12 @@ def run(args: argparse.Namespace) -> int:
         from ..ros.service_bench import solve_via_service as solver
         # the planner node it launches would stop on it, after the queries were drawn
         writable_bag_dir(load_cell(args.params, require_geometry=True).planner.bag_dir)
-    run_bench(config, solver=solver)
+    from ..util.dask_client import ClusterError  # imports no dask
+    try:
+        run_bench(config, solver=solver)
+    except ClusterError as exc:
+        print(f"gmam bench: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+        return 1
     out = Path(args.out)
     print((out / "summary.md").read_text().split("\n## Plots")[0])
     print(f"wrote {out / 'results.json'}, {out / 'summary.md'} and plots")

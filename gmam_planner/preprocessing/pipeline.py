@@ -220,10 +220,17 @@ def check_cache_dir(name: str, cell: Cell, cache_dir: str | Path | None = None) 
         writable_dir(name, root)
 
 
+# (cell, artifacts so far, progress bars) -> arm -> its roadmap, in the cell's arm order
+RoadmapBuilder = Callable[[Cell, Artifacts, "ProgressBars"], dict]
+
+
 def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool = True,
                jobs: int | None = None, log: Callable[[str], None] | None = None,
-               use_cache: bool = True) -> tuple[Artifacts, Report]:
-    """Compute (or load from the cache) the artifacts of ``cell``; returns them and a Report."""
+               use_cache: bool = True, roadmaps: RoadmapBuilder | None = None) -> tuple[Artifacts, Report]:
+    """Compute (or load from the cache) the artifacts of ``cell``; returns them and a Report.
+    ``roadmaps`` builds the per-arm roadmaps instead of ``jobs`` local worker processes (e.g.
+    :class:`~gmam_planner.preprocessing.cluster.ClusterRoadmaps`, one task per arm on a Dask
+    cluster, each :func:`build_arm_roadmap`)."""
     say = log or logger.info
     t_start = time.monotonic()
     root = cache_root(cell, cache_dir)
@@ -272,8 +279,10 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
         artifacts = Artifacts(cell.digest(), ctx.grasps, stable, handoffs, dict(ctx.home))
 
         t = time.monotonic()
-        say(f"roadmaps ({cell.preprocessing.roadmap_milestones} milestones per arm, {jobs} jobs)")
-        artifacts.roadmaps = build_roadmaps(cell, artifacts, jobs, bars, wc)
+        where = f"{jobs} jobs" if roadmaps is None else "on the cluster"
+        say(f"roadmaps ({cell.preprocessing.roadmap_milestones} milestones per arm, {where})")
+        artifacts.roadmaps = (build_roadmaps(cell, artifacts, jobs, bars, wc) if roadmaps is None
+                              else roadmaps(cell, artifacts, bars))
         times["roadmaps"] = time.monotonic() - t
 
         t = time.monotonic()
@@ -309,5 +318,5 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
     return artifacts, report
 
 
-__all__ = ["ProgressBars", "Report", "build_arm_roadmap", "build_roadmaps", "check_cache_dir", "preprocess",
-           "roadmap_seeds"]
+__all__ = ["ProgressBars", "Report", "RoadmapBuilder", "build_arm_roadmap", "build_roadmaps",
+           "check_cache_dir", "preprocess", "roadmap_seeds"]
