@@ -13,10 +13,11 @@ code or library versions) fails that set-up, and the run stops there with a
 :class:`~gmam_planner.util.dask_client.ClusterError`.
 
 Faults: a worker that dies mid-run loses its tasks to the others (the scheduler resubmits
-what was running or queued on it; a task that killed ``distributed.scheduler.allowed-failures``
-workers is given up); a task that raised is retried :data:`RETRIES` times; a task that failed
-for good, or had no worker for :data:`NO_WORKER_S`, becomes an INTERNAL_ERROR row with its
-message, and the results are written as usual.  Search times are measured on the workers.
+what was running or queued on it; a task whose workers died under it more than
+``distributed.scheduler.allowed-failures`` times is given up); a task that raised is retried
+:data:`RETRIES` times; a task that failed for good, or had no worker for :data:`NO_WORKER_S`,
+becomes an INTERNAL_ERROR row with its message, and the results are written as usual.
+Search times are measured on the workers.
 """
 from __future__ import annotations
 

@@ -69,6 +69,12 @@ class BenchWorker:
             import traceback
             self.error = f"worker set-up failed: {exc!r}\n{traceback.format_exc(limit=4)}"
 
+    def close(self) -> None:
+        """Close the planner's Workcell (its pybullet client)."""
+        if self.planner is not None:
+            self.planner.wc.close()
+            self.planner, self.error = None, "worker closed"
+
     def solve(self, task: tuple) -> dict:
         """The result row of one task, (query, method, start, goal, timeout, plan seed,
         planning time); without the planning time, the cell's."""
@@ -154,10 +160,14 @@ _WORKER: dict[str, BenchWorker] = {}
 
 
 def worker_for(setup: WorkerSetup) -> BenchWorker:
-    """This process's BenchWorker of ``setup``, built on first use."""
+    """This process's BenchWorker of ``setup``, built on first use.  A long-lived (Dask)
+    worker keeps only the latest run's: a new set-up closes the one before."""
     token = setup.token
     worker = _WORKER.get(token)
     if worker is None:
+        for old in {id(w): w for w in _WORKER.values()}.values():
+            old.close()
+        _WORKER.clear()
         worker = BenchWorker(setup.params, setup.cache_dir, setup.warm, setup.check, setup.key)
         _WORKER[token] = worker
     return worker
@@ -166,7 +176,6 @@ def worker_for(setup: WorkerSetup) -> BenchWorker:
 def _worker_init(setup: WorkerSetup, quiet: bool = True) -> None:
     if quiet:
         _silence_stdout()
-    _WORKER.clear()
     _WORKER["local"] = worker_for(setup)
 
 

@@ -88,13 +88,13 @@ def test_a_task_that_fails_for_good_is_an_error_row(small_bench, in_process):
     q = local["queries"][0]
     good = [r for r in local["rows"] if r["query"] == 0]
     tasks = [(0, r["method"], q["start"], q["goal"], TIMEOUT, r["plan_seed"], 0.0) for r in good]
-    tasks.append((1, "gmam", q["start"], q["goal"][:3], TIMEOUT, 7, 0.0))  # no orientation: raises
+    tasks.append((1, "gmam", None, q["goal"], TIMEOUT, 7, 0.0))  # no start pose: solve() raises
     executor = cluster.DaskExecutor(in_process, workers.WorkerSetup(str(params), None, False, None))
     rows, per_worker = workers.solve_tasks(executor, tasks, METHODS, progress=False)
     assert same_rows(rows[:2]) == same_rows(good)
     bad = rows[2]
     assert bad["query"] == 1 and bad["status"] == "INTERNAL_ERROR" and not bad["success"]
-    assert f"failed on the Dask cluster (tried {1 + cluster.RETRIES} times): " in bad["message"]
+    assert f"failed on the Dask cluster (tried {1 + cluster.RETRIES} times): TypeError: " in bad["message"]
     assert per_worker["failed"] == 1 and sum(per_worker.values()) == 3
     assert summarize(rows, METHODS)["gmam"]["success_rate"] == 0.5  # the results can still be written
 

@@ -1,6 +1,7 @@
 """The bench's worker processes (gmam_planner.bench.workers): a worker solves a task in
 process, re-checking its plan at the asked resolution, and one whose set-up failed answers
-INTERNAL_ERROR rows."""
+INTERNAL_ERROR rows; a process keeps one worker, its latest set-up's; the progress bar's rows
+per worker stay short."""
 from __future__ import annotations
 
 import pytest
@@ -39,3 +40,23 @@ def test_worker_setup_failure_gives_internal_error_rows(tmp_path):
     worker = workers.BenchWorker(str(tmp_path / "missing.yaml"), None)
     r = worker.solve((0, "gmam", [0.5, 1.1, 0.82, 0, 0, 0, 1], [0.45, -1.05, 0.772, 0, 0, 0, 1], 1.0, 7))
     assert r["status"] == "INTERNAL_ERROR" and not r["success"] and "set-up failed" in r["message"]
+
+
+def test_a_process_keeps_the_worker_of_its_latest_setup_only(tmp_path):
+    first = workers.WorkerSetup(str(tmp_path / "a.yaml"), None, False, None)
+    second = workers.WorkerSetup(str(tmp_path / "b.yaml"), None, False, None)
+    try:
+        w1 = workers.worker_for(first)
+        assert workers.worker_for(first) is w1  # built once per set-up
+        w2 = workers.worker_for(second)
+        assert w2 is not w1 and list(workers._WORKER.values()) == [w2]  # noqa: SLF001
+        assert "set-up failed" in w2.error and "b.yaml" in w2.error
+    finally:
+        workers._WORKER.clear()  # noqa: SLF001
+
+
+def test_rows_per_worker_stay_short_with_many_workers():
+    from collections import Counter
+    assert workers.per_worker_text(Counter({"w2": 1, "w1": 3})) == "w1:3 w2:1"
+    many = Counter({f"w{i}": i for i in range(1, 13)})
+    assert workers.per_worker_text(many) == "w12:12 w11:11 w10:10 w9:9 w8:8 w7:7 w6:6 w5:5 (+4 workers)"
