@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..preprocessing.pipeline import check_cache_dir, preprocess
+    if args.scheduler is not None:
+        from ..util.dask_client import check_address
+        check_address(args.scheduler)  # a malformed one before any work
     if args.jobs is not None and args.scheduler is not None:
         raise ParameterError("--jobs", args.jobs, "with --scheduler the cluster's workers build the roadmaps")
     if args.jobs is not None and not 1 <= args.jobs <= MAX_JOBS:
