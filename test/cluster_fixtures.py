@@ -16,6 +16,7 @@ from pathlib import Path
 from conftest import ROOT
 
 START_S = 60.0  # s for the scheduler and the workers to come up
+STOP_S = 3.0  # s they get to stop on SIGTERM
 # a LocalCluster of threads in this process (conftest's `in_process`), its HTTP server on a free port
 IN_PROCESS = {"processes": False, "dashboard_address": ":0"}
 
@@ -67,12 +68,16 @@ class DaskProcesses:
         return proc.wait(10)
 
     def close(self) -> None:
-        for proc in [*getattr(self, "workers", {}).values(), self.scheduler]:
+        """SIGTERM, then SIGKILL what is left after STOP_S (a dask process can take many
+        seconds to close gracefully, and nothing here needs it to)."""
+        procs = [*getattr(self, "workers", {}).values(), self.scheduler]
+        for proc in procs:
             if proc.poll() is None:
                 proc.terminate()
-        for proc in [*getattr(self, "workers", {}).values(), self.scheduler]:
+        deadline = time.monotonic() + STOP_S
+        for proc in procs:
             try:
-                proc.wait(10)
+                proc.wait(max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(5)
