@@ -19,6 +19,7 @@ COMMANDS = {
     "replay": ("replay", "republish or render a recorded solution bag"),
     "check": ("check", "re-check a recorded plan in its cell (limits, collisions) before executing it"),
     "bench": ("bench", "reproduce the paper's evaluation (Fig. 12)"),
+    "soak": ("soak", "reliability figures: a soak of the nodes, SIGKILLs while recording, cache corruption"),
     "demo": ("demo", "launch the nodes, plan a query through the service, record and render it"),
 }
 

@@ -6,7 +6,10 @@ An entry for key ``K`` in the cache root is two files:
   plus one JSON document (stored as a numpy unicode scalar) describing the structure.  It is
   read with ``allow_pickle=False``; nothing is ever pickled.
 * ``K.json``: the manifest, naming the payload file and holding its sha256, the cache
-  format, the key and the versions that went into the key.
+  format, the key and the versions that went into the key, and a sha256 of itself
+  (``manifest_sha256``, of the manifest without that field), so that a byte changed in a field
+  that nothing else checks (``created``, ``cell_hash``, a key's name, the layout) is found too:
+  the file must be byte for byte what :func:`write_entry` writes for what it holds.
 
 The manifest is the commit point.  A save writes the payload under a new, content-named
 file (temp file + fsync + ``os.replace``), then the manifest the same way, then removes the
@@ -40,6 +43,8 @@ from ..util.files import write_bytes_atomically
 from .artifacts import ArmGrasp, Artifacts, Grasp, Handoff, Heuristic, Roadmap, StablePose
 
 log = logging.getLogger(__name__)
+
+MANIFEST_SHA = "manifest_sha256"  # the manifest's own checksum, of the manifest without it
 
 CACHE_FORMAT = 1
 
@@ -240,7 +245,8 @@ def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: di
     name = f"{stem}.{sha[:16]}.npz"
     manifest = {"created": time.time(), **fields,
                 "payload": name, "payload_sha256": sha, "payload_bytes": len(payload)}
-    text = json.dumps(manifest, indent=1, sort_keys=True).encode()
+    manifest[MANIFEST_SHA] = hashlib.sha256(manifest_text(manifest)).hexdigest()
+    text = manifest_text(manifest)
     mpath = root / f"{stem}.json"
     with directory_lock(root, exclusive=True):
         # ".tmp" temp files: what remove_stale_temps clears after a writer that died
@@ -251,6 +257,24 @@ def write_entry(root: Path, stem: str, arrays: dict[str, np.ndarray], fields: di
                 p.unlink(missing_ok=True)
         remove_stale_temps(root, stem)
     return mpath, name
+
+
+def manifest_text(manifest: dict) -> bytes:
+    """The bytes of a manifest file: sorted keys, one-space indent, ASCII."""
+    return json.dumps(manifest, indent=1, sort_keys=True).encode()
+
+
+def manifest_problem(raw: bytes, manifest: dict) -> str | None:
+    """Why a manifest file's bytes ``raw`` (parsed: ``manifest``) are not what was written:
+    its own checksum missing or not matching, or the bytes not the ones its content is written
+    as (a change JSON parsing forgives: white space, an escape); None when they are."""
+    want = manifest.get(MANIFEST_SHA)
+    if not isinstance(want, str):
+        return "manifest has no checksum (written before there was one, or edited)"
+    rest = {k: v for k, v in manifest.items() if k != MANIFEST_SHA}
+    if hashlib.sha256(manifest_text(rest)).hexdigest() != want or raw != manifest_text(manifest):
+        return "manifest checksum mismatch"
+    return None
 
 
 def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[Any], str]]],
@@ -274,7 +298,8 @@ def read_entry(mpath: Path, stem: str, expected: list[tuple[str, Any, Callable[[
 
 def _read_entry_bytes(mpath: Path, stem: str, expected) -> tuple[dict, bytes] | str:
     try:
-        manifest = json.loads(mpath.read_text())
+        raw = mpath.read_bytes()
+        manifest = json.loads(raw.decode())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         return f"manifest unreadable: {exc}"
     if not isinstance(manifest, dict):
@@ -285,6 +310,9 @@ def _read_entry_bytes(mpath: Path, stem: str, expected) -> tuple[dict, bytes] | 
     name = manifest.get("payload")
     if not isinstance(name, str) or "/" in name or not name.startswith(f"{stem}."):
         return f"bad payload name {name!r}"
+    problem = manifest_problem(raw, manifest)  # after the fields' own checks, which say more
+    if problem:
+        return problem
     try:
         payload = (mpath.parent / name).read_bytes()
     except OSError as exc:
@@ -332,6 +360,6 @@ class ArtifactCache:
         return bad(got) if isinstance(got, str) else got[1]
 
 
-__all__ = ["ArtifactCache", "CACHE_FORMAT", "artifacts_from_arrays", "artifacts_to_arrays",
-           "cache_key", "cache_root", "directory_lock", "read_entry", "remove_stale_temps", "versions",
-           "write_entry"]
+__all__ = ["ArtifactCache", "CACHE_FORMAT", "MANIFEST_SHA", "artifacts_from_arrays", "artifacts_to_arrays",
+           "cache_key", "cache_root", "directory_lock", "manifest_problem", "manifest_text", "read_entry",
+           "remove_stale_temps", "versions", "write_entry"]

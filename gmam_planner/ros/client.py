@@ -101,6 +101,10 @@ class PlanGoal:
         self.node, self.handle = node, handle
         self._result = handle.get_result_async()
 
+    def done(self) -> bool:
+        """Whether the result has come (spin the node to receive it)."""
+        return self._result.done()
+
     def cancel(self) -> None:
         """Ask the planner to stop; the result (the best plan so far) still comes."""
         self.handle.cancel_goal_async()

@@ -31,13 +31,24 @@ class Launch:
 
     def start(self) -> "Launch":
         for node in NODES:
-            proc = subprocess.Popen(node_command(node, self.params), env=self.env, stdout=subprocess.PIPE,
-                                    stderr=subprocess.STDOUT, text=True, start_new_session=True)
-            self.procs[node] = proc
-            t = threading.Thread(target=self._pump, args=(node, proc), daemon=True)
-            t.start()
-            self._threads.append(t)
+            self._spawn(node)
         return self
+
+    def _spawn(self, node: str) -> subprocess.Popen:
+        proc = subprocess.Popen(node_command(node, self.params), env=self.env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.procs[node] = proc
+        t = threading.Thread(target=self._pump, args=(node, proc), daemon=True)
+        t.start()
+        self._threads.append(t)
+        return proc
+
+    def restart(self, node: str) -> subprocess.Popen:
+        """Start ``node`` again once it has exited (killed, crashed); its output goes on to the
+        same place.  RuntimeError while it still runs."""
+        if self.procs[node].poll() is None:
+            raise RuntimeError(f"{node} is still running")
+        return self._spawn(node)
 
     def _pump(self, node: str, proc: subprocess.Popen) -> None:
         assert proc.stdout is not None

@@ -9,7 +9,8 @@ the order they were accepted; a goal is never dropped, and one waiting never dis
 planned).  The action's feedback (``elapsed``, ``expansions``, ``has_plan``,
 ``best_path_duration``, ``best_transitions``, ``improvements``) comes at every better plan and
 at least every 0.5 s; a cancel ends the search at once and returns its best plan so far (goal
-status CANCELED).  With ``record`` the solution is
+status CANCELED).  A goal cancelled while it waits (queued behind another goal, or for a service
+call being planned) ends CANCELED at once too, out of turn.  With ``record`` the solution is
 written as an MCAP rosbag2 under the cell's ``planner.bag_dir``, which clients cannot change.
 That directory is made and probed at start-up, and again when ``planner.bag_dir`` is set at run
 time: one where no bag can be written stops the node (exit 2), or refuses the change, naming
@@ -95,6 +96,7 @@ class PlannerNode(Node):
         self._goal_running = False
         self._goal_lock = threading.Lock()
         self._cancels: dict[bytes, threading.Event] = {}  # goal id -> its search's cancel flag
+        self._out_of_turn: set[bytes] = set()  # goals cancelled in the queue, run at once to end them
         self.create_service(PlanManipulation, PLAN_SERVICE, self._serve, qos_profile=SERVICE_QOS,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self._action = ActionServer(self, PlanManipulationAction, PLAN_ACTION, execute_callback=self._execute,
@@ -213,8 +215,14 @@ class PlannerNode(Node):
         t0 = time.monotonic()
         try:
             request = request_from_msg(msg)
-            with self._planning:
+            if not self._take_planner(cancel):
+                out.success, out.status = False, Status.CANCELED
+                out.message = "cancelled while waiting for the planner (another query was being planned)"
+                return out
+            try:
                 result: PlanResult = self.planner.plan(request, progress, cancel)
+            finally:
+                self._planning.release()
             fill_answer(out, result)
         except Exception as exc:  # noqa: BLE001 - the node must keep serving
             self.get_logger().error(f"planning failed: {exc!r}")
@@ -233,6 +241,17 @@ class PlannerNode(Node):
                                f"[{time.monotonic() - t0:.2f} s]")
         return out
 
+    def _take_planner(self, cancel=None) -> bool:
+        """Wait for the planner (one query at a time); False when ``cancel`` is set meanwhile: a
+        goal cancelled while a service call is planned ends at once, not after that query."""
+        if cancel is None:
+            self._planning.acquire()
+            return True
+        while not self._planning.acquire(timeout=0.02):
+            if cancel.is_set():
+                return False
+        return True
+
     def _serve(self, req: PlanManipulation.Request,
                res: PlanManipulation.Response) -> PlanManipulation.Response:
         return self._answer(req, res)
@@ -240,10 +259,20 @@ class PlannerNode(Node):
     # ---- the action -------------------------------------------------------------------------
 
     def _cancel(self, goal_handle) -> CancelResponse:
-        """Accept every cancel; a goal being planned stops at once (one waiting, when its turn comes)."""
-        event = self._cancels.get(bytes(goal_handle.goal_id.uuid))
+        """Accept every cancel; a goal being planned stops at once, and one waiting in the queue
+        is taken out of it and run out of turn, to end CANCELED at once."""
+        goal_id = bytes(goal_handle.goal_id.uuid)
+        event = self._cancels.get(goal_id)
         if event is not None:
             event.set()
+            return CancelResponse.ACCEPT
+        with self._goal_lock:
+            waiting = [g for g in self._goals if bytes(g.goal_id.uuid) == goal_id]
+            for g in waiting:
+                self._goals.remove(g)
+                self._out_of_turn.add(goal_id)
+        for g in waiting:
+            g.execute()  # its _run_goal waits for the cancel's state change, then ends it
         return CancelResponse.ACCEPT
 
     def _accepted(self, goal_handle) -> None:
@@ -263,10 +292,37 @@ class PlannerNode(Node):
                 self._goal_running = False
 
     def _execute(self, goal_handle) -> PlanManipulationAction.Result:
+        goal_id = bytes(goal_handle.goal_id.uuid)
+        with self._goal_lock:
+            out_of_turn = goal_id in self._out_of_turn
         try:
+            if out_of_turn:  # cancelled in the queue: the goal being planned keeps its turn
+                return self._end_cancelled(goal_handle)
             return self._run_goal(goal_handle)
         finally:
-            self._next_goal()
+            if out_of_turn:
+                with self._goal_lock:
+                    self._out_of_turn.discard(goal_id)
+            else:
+                self._next_goal()
+
+    @staticmethod
+    def _cancel_requested(goal_handle, wait: float = 1.0) -> bool:
+        """Whether the goal is being cancelled, waiting up to ``wait`` s for the state change
+        rclpy makes just after the cancel callback (which may run first)."""
+        deadline = time.monotonic() + wait
+        while not goal_handle.is_cancel_requested and time.monotonic() < deadline:
+            time.sleep(0.002)
+        return goal_handle.is_cancel_requested
+
+    def _end_cancelled(self, goal_handle) -> PlanManipulationAction.Result:
+        result = PlanManipulationAction.Result()
+        result.status, result.message = Status.CANCELED, "cancelled while it waited for its turn"
+        if self._cancel_requested(goal_handle):
+            goal_handle.canceled()
+        else:  # cannot happen: it was cancelled; abort rather than leave it unanswered
+            goal_handle.abort()
+        return result
 
     def _run_goal(self, goal_handle) -> PlanManipulationAction.Result:
         result = PlanManipulationAction.Result()
@@ -307,7 +363,8 @@ class PlannerNode(Node):
             better.set()
             feeder.join()
             self._cancels.pop(bytes(goal_handle.goal_id.uuid), None)
-        if goal_handle.is_cancel_requested:
+        # a search stopped by a cancel can end before rclpy has marked the goal as cancelling
+        if goal_handle.is_cancel_requested or (cancel.is_set() and self._cancel_requested(goal_handle)):
             goal_handle.canceled()
         else:
             goal_handle.succeed()
