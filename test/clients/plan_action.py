@@ -16,7 +16,7 @@ from rclpy.node import Node
 from gmam_msgs.action import PlanManipulation as PlanAction
 from gmam_msgs_py.plan_conv import plan_from_response
 from gmam_planner.cell.geometry import Pose
-from gmam_planner.ros.client import PlanActionClient, make_request
+from gmam_planner.ros.client import PlanActionClient, PlanClient, make_request
 
 
 def feedback_recorder(log: list):
@@ -93,6 +93,35 @@ def main() -> int:
     d.cancel()
     res_d, status_d = d.result(60.0)
     out["cancel_at_once"] = {**outcome(res_d, status_d, log_d, time.monotonic()), "asked": asked}
+    # cancelled while it waits behind another goal: CANCELED at once (it once waited for its
+    # turn), the goal ahead of it planned on undisturbed
+    log_r: list = []
+    r = client.send(make_request(start, goal, seed=7, planning_time=budget, message_type=PlanAction.Goal),
+                    feedback_recorder(log_r))
+    q = client.send(make_request(start, goal, seed=8, message_type=PlanAction.Goal))
+    asked = time.monotonic()
+    q.cancel()
+    res_q, status_q = q.result(60.0)
+    out["cancel_queued"] = {**outcome(res_q, status_q, [], time.monotonic()), "asked": asked,
+                            "ahead_done": r.done()}
+    res_r, status_r = r.result(600.0)
+    out["ahead_of_cancelled"] = outcome(res_r, status_r, log_r, time.monotonic())
+    # cancelled while a service call is planned: the same (it once waited for that query)
+    service = PlanClient(node)
+    busy = service.client.call_async(make_request(start, goal, seed=9, planning_time=budget))
+    deadline = time.monotonic() + 1.0  # the call reaches the node and its search starts
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    w = client.send(make_request(start, goal, seed=10, message_type=PlanAction.Goal))
+    asked = time.monotonic()
+    w.cancel()
+    res_w, status_w = w.result(60.0)
+    out["cancel_behind_service"] = {**outcome(res_w, status_w, [], time.monotonic()), "asked": asked,
+                                    "service_done": busy.done()}
+    deadline = time.monotonic() + 600.0
+    while not busy.done() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    out["service_ahead"] = {"success": busy.done() and busy.result().success}
     print(json.dumps(out))
     client.close()
     return 0

@@ -86,6 +86,53 @@ def test_corrupted_entry_rebuilds(tmp_path, cell, caplog, damage):
     assert_artifacts_equal(a, c.load(key))
 
 
+def _edit_text(text: str, change: str) -> str:
+    if change == "created":  # a digit of the time it was written
+        at = text.index('"created": ') + len('"created": ') + 2
+        return text[:at] + ("1" if text[at] != "1" else "2") + text[at + 1:]
+    if change == "cell_hash":
+        at = text.index('"cell_hash": "') + len('"cell_hash": "')
+        return text[:at] + ("a" if text[at] != "a" else "b") + text[at + 1:]
+    if change == "key_name":  # a field's name: JSON still parses, the field is then absent
+        return text.replace('"created"', '"crexted"')
+    if change == "white_space":  # what parsing forgives
+        return text.replace('\n "format"', '\n\t"format"')
+    raise KeyError(change)
+
+
+@pytest.mark.parametrize("change", ["created", "cell_hash", "key_name", "white_space"])
+def test_a_byte_changed_anywhere_in_the_manifest_is_found(tmp_path, cell, caplog, change):
+    """Found by gmam soak: a byte changed in a manifest field that no check reads (created,
+    cell_hash), in a field's name or in its layout loaded as if nothing had happened."""
+    c = ArtifactCache(tmp_path)
+    key = cache_key(cell)
+    c.save(key, make_artifacts())
+    m = tmp_path / f"{key}.json"
+    text = m.read_text()
+    edited = _edit_text(text, change)
+    assert edited != text and len(edited) <= len(text) + 1
+    json.loads(edited)  # still a JSON manifest
+    m.write_text(edited)
+    with caplog.at_level(logging.WARNING, logger="gmam_planner.preprocessing.cache"):
+        assert c.load(key) is None
+    assert "manifest checksum mismatch" in caplog.text or "no checksum" in caplog.text
+    m.write_text(text)  # put back as written: it loads
+    assert_artifacts_equal(make_artifacts(), c.load(key))
+
+
+def test_a_manifest_without_its_checksum_is_refused(tmp_path, cell, caplog):
+    c = ArtifactCache(tmp_path)
+    key = cache_key(cell)
+    c.save(key, make_artifacts())
+    m = tmp_path / f"{key}.json"
+    doc = json.loads(m.read_text())
+    del doc[cache_mod.MANIFEST_SHA]
+    m.write_bytes(cache_mod.manifest_text(doc))
+    with caplog.at_level(logging.WARNING, logger="gmam_planner.preprocessing.cache"):
+        assert c.load(key) is None
+    assert "no checksum" in caplog.text
+
+
 def test_an_entry_of_other_versions_is_a_miss_and_is_rebuilt(tmp_path, cell, caplog, monkeypatch):
     c = ArtifactCache(tmp_path)
     key = cache_key(cell)

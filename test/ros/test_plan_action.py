@@ -105,3 +105,23 @@ def test_a_goal_cancelled_before_any_plan_ends_canceled_within_a_second(session)
     assert d["status"] == Status.CANCELED and not d["success"] and d["points"] == 0, d["message"]
     assert d["done"] - d["asked"] < 1.0
     assert alive, log[-3000:]
+
+
+@pytest.mark.parametrize("case", ["cancel_queued", "cancel_behind_service"])
+def test_a_goal_cancelled_while_it_waits_ends_canceled_within_a_second(session, case):
+    """Found by gmam soak: a goal cancelled while it waited (queued behind another goal, or for a
+    service call being planned) ended only when its turn came, seconds later."""
+    *_, seen, _, alive, log = session
+    c = seen[case]
+    assert c["goal_status"] == STATUS_CANCELED and c["status"] == Status.CANCELED, c["message"]
+    assert not c["success"] and c["points"] == 0
+    assert c["done"] - c["asked"] < 1.0
+    # ... before the query ahead of it was done, and that one was not disturbed
+    assert not c.get("ahead_done", c.get("service_done"))
+    if case == "cancel_queued":
+        a = seen["ahead_of_cancelled"]
+        assert a["goal_status"] == STATUS_SUCCEEDED and a["success"], a["message"]
+    else:
+        assert seen["service_ahead"]["success"]
+    assert alive, log[-3000:]
+
