@@ -105,6 +105,19 @@ def _traj_arrays(response) -> dict:
     }
 
 
+def _keep_answer(row: dict, res: Any) -> None:
+    """What ``row`` keeps of an answer (a response or an action result; None: none came)."""
+    from ..status import Status
+
+    if res is None:
+        row.pop("round_trip", None)
+        return
+    row.update(answered=True, status=Status.name_of(res.status), message=res.message,
+               search_time=float(res.statistics.search_time), success=bool(res.success))
+    if res.success and res.trajectory.points:
+        row["traj"] = _traj_arrays(res)
+
+
 def client_main(index: int, tasks: list[dict], ctx: dict, out: str, ticks: Any) -> None:
     """One soak client (a process of its own): its tasks in turn; results pickled to ``out``."""
     import rclpy
@@ -113,7 +126,6 @@ def client_main(index: int, tasks: list[dict], ctx: dict, out: str, ticks: Any) 
     from gmam_msgs.action import PlanManipulation as PlanAction
     from gmam_msgs.srv import PlanManipulation
 
-    from ..status import Status
     from .client import PlanActionClient, PlanClient, make_request
 
     rclpy.init()
@@ -150,16 +162,7 @@ def client_main(index: int, tasks: list[dict], ctx: dict, out: str, ticks: Any) 
                         result_first=first,
                         goal_status=int(goal_status),
                     )
-                    if res is not None:
-                        row.update(
-                            answered=True,
-                            status=Status.name_of(res.status),
-                            message=res.message,
-                            search_time=float(res.statistics.search_time),
-                            success=bool(res.success),
-                        )
-                        if res.success and res.trajectory.points:
-                            row["traj"] = _traj_arrays(res)
+                    _keep_answer(row, res)
             else:
                 if task["kind"] == "bad":
                     req = bad_request(task["bad"], start, goal, ctx, PlanManipulation.Request)
@@ -168,18 +171,8 @@ def client_main(index: int, tasks: list[dict], ctx: dict, out: str, ticks: Any) 
                     req = make_request(start, goal, seed=task["seed"])
                 t0 = time.monotonic()
                 res = service.call(req, CALL_TIMEOUT)
-                rt = time.monotonic() - t0
-                if res is not None:
-                    row.update(
-                        answered=True,
-                        status=Status.name_of(res.status),
-                        message=res.message,
-                        search_time=float(res.statistics.search_time),
-                        round_trip=rt,
-                        success=bool(res.success),
-                    )
-                    if res.success and res.trajectory.points:
-                        row["traj"] = _traj_arrays(res)
+                row["round_trip"] = time.monotonic() - t0
+                _keep_answer(row, res)
             row["query"], row["seed"] = task["query"], task["seed"]
             results.append(row)
             if ticks is not None:

@@ -98,12 +98,15 @@ def main() -> int:
     log_r: list = []
     r = client.send(make_request(start, goal, seed=7, planning_time=budget, message_type=PlanAction.Goal),
                     feedback_recorder(log_r))
-    q = client.send(make_request(start, goal, seed=8, message_type=PlanAction.Goal))
-    asked = time.monotonic()
-    q.cancel()
-    res_q, status_q = q.result(60.0)
-    out["cancel_queued"] = {**outcome(res_q, status_q, [], time.monotonic()), "asked": asked,
-                            "ahead_done": r.done()}
+
+    def cancel_at_once(seed: int) -> dict:
+        g = client.send(make_request(start, goal, seed=seed, message_type=PlanAction.Goal))
+        asked = time.monotonic()
+        g.cancel()
+        res, status = g.result(60.0)
+        return {**outcome(res, status, [], time.monotonic()), "asked": asked}
+
+    out["cancel_queued"] = {**cancel_at_once(8), "ahead_done": r.done()}
     res_r, status_r = r.result(600.0)
     out["ahead_of_cancelled"] = outcome(res_r, status_r, log_r, time.monotonic())
     # cancelled while a service call is planned: the same (it once waited for that query)
@@ -112,12 +115,7 @@ def main() -> int:
     deadline = time.monotonic() + 1.0  # the call reaches the node and its search starts
     while time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
-    w = client.send(make_request(start, goal, seed=10, message_type=PlanAction.Goal))
-    asked = time.monotonic()
-    w.cancel()
-    res_w, status_w = w.result(60.0)
-    out["cancel_behind_service"] = {**outcome(res_w, status_w, [], time.monotonic()), "asked": asked,
-                                    "service_done": busy.done()}
+    out["cancel_behind_service"] = {**cancel_at_once(10), "service_done": busy.done()}
     deadline = time.monotonic() + 600.0
     while not busy.done() and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
