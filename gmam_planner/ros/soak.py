@@ -7,28 +7,30 @@ What it does, in order (every random choice from ``--seed``):
    (:func:`~gmam_planner.bench.queries.random_queries`), and a copy of the cell file whose
    ``planner.bag_dir`` is a temporary directory.  The three nodes are launched from that copy
    in a ROS domain of their own (``ROS_DOMAIN_ID`` is kept when set).
-2. **Warm-up**: the first ``--warmup`` queries of the pool, one at a time, and two recordings
-   whose bag writing is timed (the window the kills are drawn in).  The planner node's resident
-   memory (``VmRSS`` of ``/proc/PID/status``) is read after it.
+2. **Warm-up**: the first ``--warmup`` queries of the pool, one at a time, and three
+   recordings whose bag writing is timed (the first estimate of the window the kills are drawn
+   in).  The planner node's resident memory (``VmRSS`` of ``/proc/PID/status``) is read after it.
 3. **Soak**: ``--requests`` requests from ``--clients`` client processes, each its own rclpy
    node, all at once: valid queries of the pool (a random request seed each), every kind of bad
-   request :mod:`gmam_planner.planner.request` refuses (:data:`BAD_REQUESTS`, cycled), and
+   request :mod:`gmam_planner.planner.request` refuses (``BAD_REQUESTS``, cycled), and
    action goals with a planning time that are cancelled after a random delay.  Every plan that
    comes back (cancelled goals' best plans too) is re-checked afterwards with
    :func:`~gmam_planner.trajectory.check.check_trajectory`, the check of ``gmam check``.  A
    wrong answer is: a plan failing that check; a valid query answered INVALID_REQUEST,
    INTERNAL_ERROR, NOT_READY or MISCONFIGURED; a bad request not refused INVALID_REQUEST with
    a message that starts with the field's name; a cancelled goal not ended CANCELED within
-   :data:`CANCEL_WITHIN` s of the cancel (unless its result came first).  The service's round
-   trip minus the response's own ``search_time`` is the overhead (with several clients it
-   includes the time a call waits for the others' queries: the node plans one at a time).
+   1 s of the cancel (unless its result came first).  The service's round trip minus the
+   response's own ``search_time`` is the overhead (with several clients it includes the time a
+   call waits for the others' queries: the node plans one at a time).
 4. **Kills**: ``--kills`` times, a recording request, SIGKILL of the planner node at a random
-   moment of the bag writing (drawn uniformly over 1.25 times the write window measured in the
-   warm-up, from the moment its staging directory appears; so some land after the bag is
-   complete), a restart of the planner node alone, the time until it answers again, and a
-   recording on the restarted node, after which temporaries left in ``bag_dir`` are counted.
-   Every bag directory in ``bag_dir`` must pass :func:`~gmam_planner.bags.verify_bag` (every
-   CRC) and read back with :func:`~gmam_planner.bags.read_plan_bag`.
+   moment of its bag writing: drawn uniformly over 1.25 write windows from the moment the
+   staging directory appears (so some land after the bag is complete), the window being the
+   median of the writes timed so far (the warm-up's but its first, a process's first write
+   being slower, and those of the killed runs that ended before the kill).  Then
+   a restart of the planner node alone, the time until it answers again, and a recording on
+   the restarted node, after which temporaries left in ``bag_dir`` are counted.  Every bag
+   directory in ``bag_dir`` must pass :func:`~gmam_planner.bags.verify_bag` (every CRC) and
+   read back with :func:`~gmam_planner.bags.read_plan_bag`.
 5. **Cache corruption**: the cell's artifact cache entry (manifest and payload) is copied to a
    temporary directory; ``--corruptions`` times one of its two files, chosen at random, gets 1 to
    3 random bytes changed at random offsets, is loaded through
@@ -51,6 +53,8 @@ import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Sequence
+
+import numpy as np
 
 from ..bench.cache_faults import run_corruptions
 from ..bench.soak_plan import (
@@ -198,7 +202,8 @@ def _record(
 ) -> dict:
     """A recording request; with ``kill_after``, SIGKILL the planner ``kill_after(write window
     start)`` s after its staging directory appeared (or, when none appears, when it answers).
-    What happened: answered, the staging directory's appearance, the kill's moment."""
+    What happened: answered, the staging directory's appearance and disappearance (the bag
+    renamed into place: ``write`` s between them), the kill's moment."""
     import rclpy
 
     from .client import make_request
@@ -206,25 +211,28 @@ def _record(
     start, goal = query
     future = nodes.client.client.call_async(make_request(start, goal, seed=seed, record=True))
     t0 = time.monotonic()
-    staged = None
-    killed = None
+    staged = written = killed = None
+    stale = set(temporaries(bag_dir))  # a killed writer's, until this write's clean-up removes it
     out: dict[str, Any] = {}
     deadline = t0 + timeout
     while time.monotonic() < deadline:
         rclpy.spin_once(nodes.node, timeout_sec=0.001)
         now = time.monotonic()
-        if staged is None and temporaries(bag_dir):
+        ours = set(temporaries(bag_dir)) - stale
+        if staged is None and ours:
             staged = now
+        elif staged is not None and written is None and not ours:
+            written = now
         if kill_after is not None:
             at = kill_after(None if staged is None else staged - t0)
             if (staged is not None and now - staged >= at) or (future.done() and staged is None):
-                out["temporaries_at_kill"] = len(temporaries(bag_dir))
+                out["temporaries_at_kill"] = len(set(temporaries(bag_dir)) - stale)
                 out["answered_before_kill"] = future.done()
                 os.kill(nodes.planner_pid, signal.SIGKILL)
                 killed = time.monotonic()
                 nodes.launch.procs["planner_node"].wait()
                 break
-        elif future.done():
+        elif future.done() and (staged is None or written is not None):
             break
     answered = time.monotonic()
     if not future.done():
@@ -235,6 +243,7 @@ def _record(
         staged=None if staged is None else staged - t0,
         killed=None if killed is None else killed - t0,
         total=answered - t0,
+        write=None if staged is None or written is None else written - staged,
     )
     if res is not None:
         out.update(
@@ -244,7 +253,8 @@ def _record(
 
 
 def run_kills(
-    config: SoakConfig, nodes: Nodes, queries: Sequence[tuple[Pose, Pose]], bag_dir: Path, window: float
+    config: SoakConfig, nodes: Nodes, queries: Sequence[tuple[Pose, Pose]], bag_dir: Path,
+    windows: list[float]
 ) -> dict:
     """SIGKILL the planner while it records, restart it, time it, count bad bags and leftovers."""
     rng = random.Random(config.seed + 1)
@@ -264,7 +274,9 @@ def run_kills(
             u = rng.uniform(0.0, KILL_SPAN)
             query = queries[rng.randrange(len(queries))]
             before = set(final_bags(bag_dir))
+            window = float(np.median(windows)) if windows else 0.2
             k = _record(nodes, query, 10_000 + i, bag_dir, lambda staged: u * window)
+            k["window"] = window
             k["u"] = u
             k["during_write"] = bool(k.get("temporaries_at_kill"))
             k["new_bags_at_kill"] = len(set(final_bags(bag_dir)) - before)
@@ -279,6 +291,10 @@ def run_kills(
             nxt = _record(nodes, query, 20_000 + i, bag_dir, None)
             if not (nxt.get("success") and nxt.get("bag_path") and not nxt.get("bag_error")):
                 next_failed.append(f"kill {i}: the next recording: {nxt}")
+            # the killed runs' own writes, where they ended before the kill (a restarted node's
+            # first write, the next recording's, is slower: imports and type definitions)
+            if k.get("write") is not None:
+                windows.append(k["write"])
             k["temporaries_after_next_recording"] = len(temporaries(bag_dir))
             leftovers += k["temporaries_after_next_recording"]
             check_new()
@@ -301,7 +317,7 @@ def run_kills(
         "next_recording_failures": next_failed[:10],
         "restart_to_serving_p50": percentile(restart_s, 50),
         "restart_to_serving_max": max(restart_s) if restart_s else None,
-        "write_window": window,
+        "write_window_median": float(np.median(windows)) if windows else None,
         "runs": kills,
     }
 
@@ -370,10 +386,10 @@ def run_nodes_phases(
         raise RuntimeError("the planner node did not serve within 600 s")
     doc: dict[str, Any] = {"startup_to_serving_s": ready}
     rss = {"ready": rss_mb(nodes.planner_pid)}
-    # warm-up: the first queries of the pool in turn, then two timed recordings
+    # warm-up: the first queries of the pool in turn, then three timed recordings
     from .client import make_request
 
-    with progress_bar(config.warmup + 2, config.progress, "warm-up") as bar:
+    with progress_bar(config.warmup + 3, config.progress, "warm-up") as bar:
         overhead = []  # one client, one call at a time: the round trip without queueing
         for i in range(config.warmup):
             start, goal = queries[i % len(queries)]
@@ -383,12 +399,11 @@ def run_nodes_phases(
                 overhead.append(time.monotonic() - t0 - res.statistics.search_time)
             bar.update(1)
         windows = []
-        for i in range(2):
+        for i in range(3):
             r = _record(nodes, queries[i % len(queries)], 900 + i, bag_dir, None)
-            if r.get("staged") is not None:
-                windows.append(r["total"] - r["staged"])
+            if i > 0 and r.get("write") is not None:  # the first write of a process is slower
+                windows.append(r["write"])
             bar.update(1)
-    window = max(windows) if windows else 0.2
     doc["warmup_overhead_p50"] = percentile(overhead, 50)
     doc["warmup_overhead_max"] = max(overhead, default=None)
     rss["after_warmup"] = rss_mb(nodes.planner_pid)
@@ -423,5 +438,5 @@ def run_nodes_phases(
         doc["rows"] = rows
     doc["rss_mb"] = rss
     if config.kills:
-        doc["kills"] = run_kills(config, nodes, queries, bag_dir, window)
+        doc["kills"] = run_kills(config, nodes, queries, bag_dir, windows)
     return doc

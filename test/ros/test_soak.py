@@ -32,7 +32,7 @@ def test_a_small_soak_meets_every_target(ros_env, tmp_path):
     assert s["bad_refused_naming_field"] == s["by_kind"]["bad"]
     assert doc["rss_mb"]["after_warmup"] > 50 and doc["rss_mb"]["growth_after_warmup"] < 50
     assert k["kills"] == 2 and k["bags_unreadable"] == 0 and k["temporaries_left_after_next_recording"] == 0
-    assert k["bags"] >= 4 and k["restart_to_serving_max"] > 0  # two warm-up recordings, one per restart
+    assert k["bags"] >= 5 and k["restart_to_serving_max"] > 0  # three warm-up recordings, one per restart
     assert c["corruptions"] == c["detected"] == 3 and c["wrongly_accepted"] == 0
     assert "| wrong answers | 0 | 0 |" in proc.stdout and (out / "soak.md").read_text() in proc.stdout
     assert doc["meta"]["command"].startswith("gmam soak --params")
