@@ -334,10 +334,10 @@ def run(config: SoakConfig) -> dict:
     from ..bench.queries import random_queries
     from ..cell.parse import load_cell
     from ..preprocessing.pipeline import preprocess
+    from ..util.files import writable_dir
     from ..world.workcell import Workcell
 
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_dir("--out", config.out)  # before minutes of work
     t_start = time.monotonic()
     cell = load_cell(config.params, require_geometry=True)
     preprocess(cell, progress=config.progress)  # the nodes then load it from the cache

@@ -62,6 +62,7 @@ def test_bad_render_and_preprocess_arguments_are_named(capsys, argv, fragment):
     ("--render", ["replay", str(OLD_BAG), "--params", SHELVES, "--render", "{bad}/frames"]),
     ("--out", ["demo", "--params", SHELVES, "--out", "{bad}/demo"]),
     ("--out", ["bench", "--params", SHELVES, "--queries", "1", "--methods", "gmam", "--out", "{bad}/run"]),
+    ("--out", ["soak", "--params", SHELVES, "--out", "{bad}/soak"]),
     ("--cache-dir", ["preprocess", "--params", SHELVES, "--cache-dir", "{bad}/cache"]),
     ("--cache-dir", ["bench", "--params", SHELVES, "--queries", "1", "--methods", "gmam", "--cache-dir",
                      "{bad}/c"]),
