@@ -97,8 +97,6 @@ class SoakConfig:
             raise ParameterError("--clients", self.clients, "must be >= 1")
         if self.queries < 1:
             raise ParameterError("--queries", self.queries, "must be >= 1")
-        if self.rebuilds > self.corruptions:
-            raise ParameterError("--rebuilds", self.rebuilds, f"at most --corruptions ({self.corruptions})")
 
 
 def plan_tasks(config: SoakConfig) -> list[dict]:
