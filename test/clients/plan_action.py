@@ -16,7 +16,7 @@ from rclpy.node import Node
 from gmam_msgs.action import PlanManipulation as PlanAction
 from gmam_msgs_py.plan_conv import plan_from_response
 from gmam_planner.cell.geometry import Pose
-from gmam_planner.ros.client import PlanActionClient, make_request
+from gmam_planner.ros.client import PlanActionClient, PlanClient, make_request
 
 
 def feedback_recorder(log: list):
@@ -93,6 +93,33 @@ def main() -> int:
     d.cancel()
     res_d, status_d = d.result(60.0)
     out["cancel_at_once"] = {**outcome(res_d, status_d, log_d, time.monotonic()), "asked": asked}
+    # cancelled while it waits behind another goal: CANCELED at once (it once waited for its
+    # turn), the goal ahead of it planned on undisturbed
+    log_r: list = []
+    r = client.send(make_request(start, goal, seed=7, planning_time=budget, message_type=PlanAction.Goal),
+                    feedback_recorder(log_r))
+
+    def cancel_at_once(seed: int) -> dict:
+        g = client.send(make_request(start, goal, seed=seed, message_type=PlanAction.Goal))
+        asked = time.monotonic()
+        g.cancel()
+        res, status = g.result(60.0)
+        return {**outcome(res, status, [], time.monotonic()), "asked": asked}
+
+    out["cancel_queued"] = {**cancel_at_once(8), "ahead_done": r.done()}
+    res_r, status_r = r.result(600.0)
+    out["ahead_of_cancelled"] = outcome(res_r, status_r, log_r, time.monotonic())
+    # cancelled while a service call is planned: the same (it once waited for that query)
+    service = PlanClient(node)
+    busy = service.client.call_async(make_request(start, goal, seed=9, planning_time=budget))
+    deadline = time.monotonic() + 1.0  # the call reaches the node and its search starts
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    out["cancel_behind_service"] = {**cancel_at_once(10), "service_done": busy.done()}
+    deadline = time.monotonic() + 600.0
+    while not busy.done() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    out["service_ahead"] = {"success": busy.done() and busy.result().success}
     print(json.dumps(out))
     client.close()
     return 0
