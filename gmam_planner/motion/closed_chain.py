@@ -85,6 +85,7 @@ class ChainSettings:
     grid_yaw: float = math.pi / 12
     grid_cells: int = 20000
     goal_ik_restarts: int = 8  # random seeds per arm for a goal given as an object pose
+    shortcuts: int = 30  # attempts at shortening a found route
 
 
 class _OutOfTime(Exception):
@@ -110,11 +111,11 @@ class _Tree:
         self._xs = np.vstack([self._xs, np.array([x for x, _ in points]) * self._w])
         return parent
 
-    def branch(self, i: int) -> list[np.ndarray]:
-        """Configurations from the root to ``i``."""
+    def branch(self, i: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(pose coordinates, configuration) from the root to ``i``."""
         out = []
         while i >= 0:
-            out.append(self.q[i])
+            out.append((self.x[i], self.q[i]))
             i = self.parent[i]
         return out[::-1]
 
@@ -346,16 +347,48 @@ class ClosedChainPlanner:
             if not back:
                 continue
             jb = b.add_chain(j, back)
-            qb = b.q[jb]
-            gap = float(np.max(np.abs(qb - qa)))
-            if np.allclose(b.x[jb], xa) and gap <= s.max_joint_step and (gap == 0.0 or edge_valid(qb, qa)):
+            meets = self._meets(back[-1], xa, qa, edge_valid)
+            if meets is not None:
                 from_a, from_b = a.branch(ia), b.branch(jb)
-                if gap <= 1e-9:
-                    from_b = from_b[:-1]
-                route = from_a + from_b[::-1]
+                route = from_a + from_b[::-1][1 - meets:]
                 if a is trees[1]:
                     route = route[::-1]
-                return [np.array(q) for q in route], sum(len(t.x) for t in trees)
+                route = self._shorten(arms, route, edge_valid, rng)
+                return [np.array(q) for _, q in route], sum(len(t.x) for t in trees)
+
+    def _meets(self, point, x: np.ndarray, q: np.ndarray, edge_valid: EdgeValid) -> int | None:
+        """Whether a motion's last ``point`` joins (x, q): None if not, else 1 when it must be
+        kept before q (a step away), 0 when it is q."""
+        gap = float(np.max(np.abs(point[1] - q)))
+        if not np.allclose(point[0], x) or gap > self.settings.max_joint_step:
+            return None
+        if gap <= 1e-9:
+            return 0
+        return 1 if edge_valid(point[1], q) else None
+
+    def _shorten(self, arms, route: list, edge_valid: EdgeValid, rng: np.random.Generator) -> list:
+        """Random shortcuts, as OMPL's shortcutPath: a straight object motion between two
+        points of the route, the arms following, replaces the points between when it moves
+        the joints less.  Running out of time keeps the route as it is then."""
+        def length(qs: list[np.ndarray]) -> float:
+            return sum(float(np.linalg.norm(b - a)) for a, b in zip(qs, qs[1:]))
+
+        try:
+            for _ in range(self.settings.shortcuts):
+                i, j = sorted(int(v) for v in rng.choice(len(route), 2, replace=False))
+                if j - i < 2:
+                    continue
+                (xi, qi), (xj, qj) = route[i], route[j]
+                way = self._follow(arms, xi, qi, xj, edge_valid, q1=qj)
+                meets = self._meets(way[-1], xj, qj, edge_valid) if way else None
+                if meets is None:
+                    continue
+                way = way[:len(way) - 1 + meets]
+                if length([qi] + [q for _, q in way] + [qj]) < length([q for _, q in route[i:j + 1]]):
+                    route = route[:i + 1] + way + route[j:]
+        except _OutOfTime:
+            pass
+        return route
 
 
 def carry_edge_valid(wc: Workcell, arms: tuple[str, ...], grasps: dict[str, Pose],
