@@ -201,9 +201,27 @@ def test_a_goal_that_breaks_the_grasps_or_collides_is_impossible(post_cell):
 def test_running_out_of_time_is_a_timeout(post_cell):
     wc = post_cell
     qs, qg = _holding(wc, START), _holding(wc, GOAL)
+    edge_valid = carry_edge_valid(wc, ARMS, GRASPS)
     planner = ClosedChainPlanner(wc, GRASPS, seconds=0.0)
-    assert planner.plan_motion(ARMS, qs, qg, carry_edge_valid(wc, ARMS, GRASPS)) is None
+    assert planner.plan_motion(ARMS, qs, qg, edge_valid) is None
     assert planner.last.status == ChainStatus.TIMEOUT
+    # a search under way stops at its limit (seed 0 needs about 200 tree vertices, 0.3 s on a
+    # 2-core EPYC, before its first route)
+    result = ClosedChainPlanner(wc, GRASPS, seconds=0.02).plan(ARMS, qs, qg, edge_valid)
+    assert result.status == ChainStatus.TIMEOUT and result.seconds < 0.2
+
+
+class _Spent:
+    def expired(self) -> bool:
+        return True
+
+
+def test_the_callers_deadline_ends_the_search_too(post_cell):
+    wc = post_cell
+    qs, qg = _holding(wc, START), _holding(wc, GOAL)
+    planner = ClosedChainPlanner(wc, GRASPS, seconds=20.0, deadline=_Spent())
+    result = planner.plan(ARMS, qs, qg, carry_edge_valid(wc, ARMS, GRASPS))
+    assert result.status == ChainStatus.TIMEOUT and result.seconds < 1.0
 
 
 def test_one_arm_or_an_arm_without_a_grasp_is_refused(post_cell):
