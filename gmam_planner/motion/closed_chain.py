@@ -272,8 +272,8 @@ class ClosedChainPlanner:
             return self._impossible(f"the goal is out of the reach of {', '.join(far)}")
         if not self._free(goal_pose):
             return self._impossible("the object collides at the goal")
-        lo, hi = self._bounds(xs, xg)
-        passage = self._passage(arms, xs, xg, lo, hi)
+        (lo, hi), (reach_lo, reach_hi) = self._bounds(arms, xs, xg)
+        passage = self._passage(arms, xs, xg, reach_lo, reach_hi)
         if passage == Passage.BLOCKED:
             s = self.settings
             return self._impossible(f"the object has no passage to the goal within {s.grid} m and "
@@ -284,10 +284,23 @@ class ClosedChainPlanner:
         route, vertices = self._connect_trees(arms, start, xs, goal_q, xg, lo, hi, edge_valid, rng)
         return ChainResult(ChainStatus.FOUND, route, "", 0.0, vertices)
 
-    def _bounds(self, xs: np.ndarray, xg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _bounds(self, arms, xs: np.ndarray, xg: np.ndarray) -> tuple[tuple, tuple]:
+        """The sampling box (the margins around the start and the goal) and the passage
+        test's box: every object position at which each grasp is within its arm's reach ball
+        (:meth:`~gmam_planner.world.kinematics.Kinematics.grasp_reach`) and half a turn more
+        yaw either way, so that its BLOCKED holds wherever the carry could go."""
         s = self.settings
+        reach_lo, reach_hi = np.full(3, -np.inf), np.full(3, np.inf)
+        for a in arms:
+            centre, radius = self.wc.kinematics.grasp_reach(a)
+            radius += float(np.linalg.norm(self.grasps[a].position))
+            reach_lo, reach_hi = np.maximum(reach_lo, centre - radius), np.minimum(reach_hi, centre + radius)
+        ends_lo, ends_hi = np.minimum(xs, xg), np.maximum(xs, xg)
         m = np.array([s.margin] * 3 + [s.yaw_margin])
-        return np.minimum(xs, xg) - m, np.maximum(xs, xg) + m
+        lo = np.r_[np.maximum(ends_lo[:3] - m[:3], reach_lo), ends_lo[3] - m[3]]
+        hi = np.r_[np.minimum(ends_hi[:3] + m[:3], reach_hi), ends_hi[3] + m[3]]
+        reach = np.r_[reach_lo, ends_lo[3] - math.pi], np.r_[reach_hi, ends_hi[3] + math.pi]
+        return (lo, hi), reach
 
     def _passage(self, arms, xs, xg, lo, hi) -> Passage:
         kin = self.wc.kinematics

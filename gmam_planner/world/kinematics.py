@@ -111,6 +111,16 @@ class Kinematics:
         across = float(np.linalg.norm(v - along * axis))
         return math.hypot(along, across - radius) <= reach
 
+    def grasp_reach(self, arm: str) -> tuple[np.ndarray, float]:
+        """A ball, (centre, radius in m), that holds every grasp-frame position passing
+        :meth:`wrist_reaches`: the wrist's torus about the s1 circle, grown by the wrist's
+        distance from the grasp frame."""
+        bound = self._wrist_bounds.get(arm)
+        if bound is None:
+            bound = self._wrist_bounds[arm] = self._wrist_bound(arm)
+        offset, center, _, radius, reach = bound
+        return center.copy(), float(radius + reach + np.linalg.norm(offset[:3]))
+
     def _wrist_bound(self, arm: str, samples: int = 3000, margin: float = 0.03):
         """(w2 origin in the grasp frame as a homogeneous point, centre, axis and radius of
         the s1 origin's circle, reach in m)."""

@@ -186,6 +186,19 @@ def test_a_goal_enclosed_by_obstacles_is_impossible_not_a_timeout(cage_cell):
     assert result.seconds < 10.0
 
 
+def test_a_goal_behind_a_wall_is_impossible_wherever_the_arms_reach():
+    # the wall (3 m by 3 m, beyond both arms' reach) parts the start from the goal: the proof
+    # runs over every pose both wrists reach, not only the sampling box
+    wc = _bar_workcell({"wall": ([0.02, 3.0, 3.0], [0.7, 0.0, 1.0])})
+    try:
+        result = ClosedChainPlanner(wc, GRASPS, seconds=20.0).plan(
+            ARMS, _holding(wc, START), Pose.of(GOAL), carry_edge_valid(wc, ARMS, GRASPS))
+    finally:
+        wc.close()
+    assert result.status == ChainStatus.IMPOSSIBLE and "no passage" in result.reason, result.reason
+    assert result.seconds < 15.0
+
+
 def test_a_goal_that_breaks_the_grasps_or_collides_is_impossible(post_cell):
     wc = post_cell
     qs, qg = _holding(wc, START), _holding(wc, GOAL)

@@ -41,6 +41,27 @@ def test_the_wrist_reach_test_never_rejects_a_reachable_pose(table):
         assert not table.kinematics.wrist_reaches(arm, above)
 
 
+def test_the_grasp_reach_ball_holds_every_pose_the_wrist_test_passes(table):
+    """Every FK grasp frame lies in the ball, and so does every wrist-passing target sampled
+    in a box about it; the ball is an arm's size, not the cell's."""
+    rng = np.random.default_rng(12)
+    for arm in table.arms:
+        centre, radius = table.kinematics.grasp_reach(arm)
+        assert 0.8 < radius < 2.0
+        for _ in range(200):
+            grasp = table.kinematics.fk(arm, table.sample_config(arm, rng))
+            assert np.linalg.norm(grasp.position - centre) <= radius
+        home = table.kinematics.fk(arm, table.home(arm))
+        passed = 0
+        for _ in range(400):
+            target = Pose.of(centre + rng.uniform(-1.5, 1.5, 3) * radius, home.orientation)
+            if table.kinematics.wrist_reaches(arm, target):
+                passed += 1
+                assert np.linalg.norm(target.position - centre) <= radius
+        assert passed > 0
+    table.set_configs({a: table.home(a) for a in table.arms})
+
+
 def test_ik_out_of_reach_fails_at_once_and_draws_its_seeds(table):
     """A target out of the wrist's reach returns None without solving, having drawn the same
     random seeds as a full attempt: the caller's random stream, and so its plans, are the
