@@ -225,10 +225,15 @@ class ClosedChainPlanner:
         self._end = t0 + (self.seconds if seconds is None else float(seconds))
         start = np.asarray(start, float)
         self._ik_rng = np.random.default_rng(0)  # unused: IK here never restarts
+        # the workcell is shared with the caller: its arms and object are put back
+        saved = {a: self.wc.config(a) for a in arms}, self.wc.object_pose
         try:
             result = self._plan(tuple(arms), start, goal, edge_valid)
         except _OutOfTime:
             result = ChainResult(ChainStatus.TIMEOUT, None, "no carry found in the time given", 0.0)
+        finally:
+            self.wc.set_configs(saved[0])
+            self.wc.set_object_pose(saved[1])
         result.seconds = time.monotonic() - t0
         self.last = result
         return result
