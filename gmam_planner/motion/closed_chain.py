@@ -44,6 +44,10 @@ if TYPE_CHECKING:
 GRASP_TOLERANCE_M = 1e-3  # the contract: every point's grasps within 1 mm ...
 GRASP_TOLERANCE_RAD = 0.01  # ... and 0.01 rad
 MAX_JOINT_STEP = 0.1  # rad per joint between consecutive points: the search's step
+# The carry check's step: planner.check_resolution's default, at which plans are verified.
+# At the search's 0.05 rad, 3 of 10 routes of the tests' carry had a piece that fails at
+# 0.01; at 0.01 the planner took 0.84-1.90 s against 0.79-1.69 s (IK dominates).
+CARRY_RESOLUTION = 0.01
 
 
 class Expiry(Protocol):
@@ -410,7 +414,7 @@ class ClosedChainPlanner:
 
 
 def carry_edge_valid(wc: Workcell, arms: tuple[str, ...], grasps: dict[str, Pose],
-                     resolution: float = 0.05) -> EdgeValid:
+                     resolution: float = CARRY_RESOLUTION) -> EdgeValid:
     """edge_valid(qa, qb) of a carry by ``arms`` (configurations concatenated in that order):
     the straight joint-space motion, every ``resolution`` rad, with the object where the
     first arm holds it, and it and every arm checked against everything else
@@ -428,5 +432,5 @@ def carry_edge_valid(wc: Workcell, arms: tuple[str, ...], grasps: dict[str, Pose
     return edge_valid
 
 
-__all__ = ["ChainResult", "ChainSettings", "ChainStatus", "ClosedChainPlanner", "Expiry",
+__all__ = ["CARRY_RESOLUTION", "ChainResult", "ChainSettings", "ChainStatus", "ClosedChainPlanner", "Expiry",
            "GRASP_TOLERANCE_M", "GRASP_TOLERANCE_RAD", "MAX_JOINT_STEP", "carry_edge_valid"]

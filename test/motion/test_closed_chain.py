@@ -59,7 +59,7 @@ def _check_route(wc: Workcell, route, start, goal) -> dict:
     holding = dict(GRASPS)
     for a, b in zip(route, route[1:]):  # the workcell's own carry check, not the planner's helper
         assert wc.segment_valid({"left": a[:7], "right": a[7:]}, {"left": b[:7], "right": b[7:]},
-                                holding=holding, resolution=0.05)
+                                holding=holding, resolution=0.01)
     return {"points": len(route), "max_m": dev[:, 0].max(), "max_rad": dev[:, 1].max(),
             "mid_max_m": mid[:, 0].max(), "mid_max_rad": mid[:, 1].max(), "max_step": max(steps)}
 
