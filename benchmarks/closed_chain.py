@@ -3,12 +3,14 @@
 constrained spaces on the same carry.
 
     python benchmarks/closed_chain.py --seeds 10
+    python benchmarks/closed_chain.py --case gate --seeds 3
     python benchmarks/closed_chain.py --ompl atlas,projected --seeds 3 --seconds 10
 
 The carry of test/motion/test_closed_chain.py: the Shelves Baxter moves a bar held by both
 hands 0.2 m forward over a post between them.  Per seed, ClosedChainPlanner's time, its tree
 vertices, the route's points and joint path length, the largest grasp error at the points and
 midway between them (FK computed in test/chain_fixtures.py), and the largest joint step.
+``--case``: a harder carry (a wide block, a gate narrower than the bar, a sideways move).
 
 ``--ompl``: the same carry with OMPL (ProjectedStateSpace or AtlasStateSpace, RRTConnect,
 delta 0.05): a Python constraint holding the grippers' relative pose (six equations,
@@ -18,6 +20,7 @@ seconds, and the validity and constraint calls.  Untuned: a measurement, not a v
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -26,11 +29,22 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "test"))
 from chain_fixtures import ARMS, GOAL, GRASPS, POST, START, bar_workcell, grasp_deviation, holding  # noqa: E402
-from gmam_planner.cell.geometry import quat_to_matrix  # noqa: E402
+from gmam_planner.cell.geometry import Pose, quat_to_matrix  # noqa: E402
 from gmam_planner.motion.closed_chain import ClosedChainPlanner, carry_edge_valid  # noqa: E402
 
+# harder carries (--case): boxes, the bar's start centre, its goal (x, y, z, yaw)
+CASES = {
+    # over a block 0.3 m wide, the bar going forward and turning 0.15 rad
+    "block": ({"block": ([0.1, 0.3, 0.95], [0.72, 0.0, 0.475])}, (0.58, 0.05, 0.92), (0.84, 0.0, 0.97, 0.15)),
+    # over two posts 0.24 m apart, narrower than the bar
+    "gate": ({"p1": ([0.04, 0.04, 1.1], [0.72, 0.12, 0.55]), "p2": ([0.04, 0.04, 1.1], [0.72, -0.12, 0.55])},
+             (0.6, 0.0, 0.95), (0.85, 0.0, 0.95, 0.0)),
+    # sideways and forward past a thin post, turning -0.15 rad
+    "lateral": ({"post": ([0.06, 0.06, 1.1], [0.7, 0.0, 0.55])}, (0.65, 0.12, 1.0), (0.8, -0.1, 1.0, -0.15)),
+}
 
-def ours(wc, qs: np.ndarray, qg: np.ndarray, seeds: int, seconds: float) -> None:
+
+def ours(wc, qs: np.ndarray, qg, seeds: int, seconds: float) -> None:
     edge_valid = carry_edge_valid(wc, ARMS, GRASPS)
     for seed in range(seeds):
         r = ClosedChainPlanner(wc, GRASPS, seed=seed, seconds=seconds).plan(ARMS, qs, qg, edge_valid)
@@ -134,7 +148,16 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--seconds", type=float, default=20.0, help="each query's time limit")
     ap.add_argument("--ompl", default="", help="comma-separated: atlas, projected (instead of ours)")
+    ap.add_argument("--case", choices=["post", *CASES], default="post",
+                    help="the carry (not post: the goal is the bar's pose, its IK found by the planner)")
     args = ap.parse_args()
+    if args.case != "post":
+        boxes, start, (x, y, z, yaw) = CASES[args.case]
+        wc = bar_workcell(boxes)
+        goal = Pose.of((x, y, z), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)))
+        ours(wc, holding(wc, start), goal, args.seeds, args.seconds)
+        wc.close()
+        return
     wc = bar_workcell(POST)
     qs, qg = holding(wc, START), holding(wc, GOAL)
     if args.ompl:

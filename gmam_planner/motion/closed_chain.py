@@ -5,9 +5,11 @@ An object-centric RRT-Connect (:class:`ClosedChainPlanner`).  The trees grow in 
 pose space, its position and its yaw about the world z axis (its tilt stays the start's), and
 every tree vertex also holds the configuration of every arm: a step of the object is followed
 by each arm's IK onto its grasp, seeded from the arm's previous configuration, so the arms
-move continuously and every vertex satisfies the grasps by construction (IK tolerance 0.5 mm
-and 0.005 rad, half the contract's).  A step is refused when an IK fails, when a joint jumps
-more than ``max_joint_step`` or when the straight joint-space piece fails ``edge_valid``.
+move continuously and every vertex satisfies the grasps by construction (each arm's IK within
+0.3 mm and 0.001 rad of the object's nominal pose, so that two arms' errors stay within the
+contract's 1 mm and 0.01 rad of each other).  A step is refused when an IK fails, when a joint
+jumps more than ``max_joint_step``, when the grasps are off midway along the straight
+joint-space piece, or when the piece fails ``edge_valid``.
 
 Trees meet in joint space, not only in pose space: a 7-DOF arm has a self-motion, so two
 trees at the same object pose generally hold different arm configurations.  The connecting
@@ -78,8 +80,11 @@ class ChainSettings:
     position_step: float = 0.01  # m of object motion between points (about 0.04 rad of joint)
     yaw_step: float = 0.02  # rad of object yaw between points
     max_joint_step: float = MAX_JOINT_STEP
-    ik_tolerance_m: float = 0.5e-3
-    ik_tolerance_rad: float = 0.005
+    # each arm's IK tolerance about the object's nominal pose: two arms' errors add, and the
+    # first arm's angle error moves the others' grasps by the grasps' spacing times it (0.4 m
+    # on the tests' bar), so 0.3 mm + 0.3 mm + 0.4 m * 0.001 rad stays within 1 mm
+    ik_tolerance_m: float = 0.3e-3
+    ik_tolerance_rad: float = 0.001
     ik_iterations: int = 50
     extend: float = 0.15  # m (weighted pose distance) of one tree extension
     yaw_weight: float = 0.25  # m per rad of yaw in the pose metric: about a bar's half-length
@@ -164,10 +169,15 @@ class ClosedChainPlanner:
         return self.wc.kinematics.fk(arm, q) * self.grasps[arm].inverse()
 
     def grasp_error(self, arms: tuple[str, ...], q: np.ndarray) -> tuple[Pose, float, float]:
-        """The object pose the first arm holds, and the largest distance (m) and angle (rad)
-        from it of the poses the other arms hold."""
-        poses = [self.object_pose(a, qa) for a, qa in self._split(arms, q).items()]
-        return poses[0], max(p.distance(poses[0]) for p in poses), max(p.angle(poses[0]) for p in poses)
+        """The object pose the first arm holds, and how far (m, rad) the other arms' grasp
+        frames are from where that pose puts their grasps."""
+        parts = self._split(arms, q)
+        obj = self.object_pose(arms[0], parts[arms[0]])
+        dm = da = 0.0
+        for a in arms[1:]:
+            got, want = self.wc.kinematics.fk(a, parts[a]), obj * self.grasps[a]
+            dm, da = max(dm, got.distance(want)), max(da, got.angle(want))
+        return obj, dm, da
 
     def _pose(self, x: np.ndarray) -> Pose:
         turn = Pose.of((0, 0, 0), yaw_quat(float(x[3])))
@@ -209,11 +219,19 @@ class ClosedChainPlanner:
             x = x0 + d * (k / n)
             seed = prev if q1 is None else prev + (q1 - prev) / (n - k + 1)
             q = self._solve(arms, x, seed)
-            if q is None or float(np.max(np.abs(q - prev))) > s.max_joint_step or not edge_valid(prev, q):
+            if q is None or not self._piece_ok(arms, prev, q, edge_valid):
                 break
             out.append((x, q))
             prev = q
         return out
+
+    def _piece_ok(self, arms, qa: np.ndarray, qb: np.ndarray, edge_valid: EdgeValid) -> bool:
+        """The straight piece from ``qa`` to ``qb`` within the joint step, holding the grasps
+        midway too (midway errors reached 0.9 mm on the benchmark's block carry), and valid."""
+        if float(np.max(np.abs(qb - qa))) > self.settings.max_joint_step:
+            return False
+        _, dm, da = self.grasp_error(arms, (qa + qb) / 2)
+        return dm <= GRASP_TOLERANCE_M and da <= GRASP_TOLERANCE_RAD and edge_valid(qa, qb)
 
     def _expired(self) -> bool:
         return time.monotonic() >= self._end or (self.deadline is not None and self.deadline.expired())
@@ -369,7 +387,7 @@ class ClosedChainPlanner:
             if not back:
                 continue
             jb = b.add_chain(j, back)
-            meets = self._meets(back[-1], xa, qa, edge_valid)
+            meets = self._meets(arms, back[-1], xa, qa, edge_valid)
             if meets is not None:
                 from_a, from_b = a.branch(ia), b.branch(jb)
                 route = from_a + from_b[::-1][1 - meets:]
@@ -378,15 +396,14 @@ class ClosedChainPlanner:
                 route = self._shorten(arms, route, edge_valid, rng)
                 return [np.array(q) for _, q in route], sum(len(t.x) for t in trees)
 
-    def _meets(self, point, x: np.ndarray, q: np.ndarray, edge_valid: EdgeValid) -> int | None:
+    def _meets(self, arms, point, x: np.ndarray, q: np.ndarray, edge_valid: EdgeValid) -> int | None:
         """Whether a motion's last ``point`` joins (x, q): None if not, else 1 when it must be
         kept before q (a step away), 0 when it is q."""
-        gap = float(np.max(np.abs(point[1] - q)))
-        if not np.allclose(point[0], x) or gap > self.settings.max_joint_step:
+        if not np.allclose(point[0], x):
             return None
-        if gap <= 1e-9:
+        if float(np.max(np.abs(point[1] - q))) <= 1e-9:
             return 0
-        return 1 if edge_valid(point[1], q) else None
+        return 1 if self._piece_ok(arms, point[1], q, edge_valid) else None
 
     def _shorten(self, arms, route: list, edge_valid: EdgeValid, rng: np.random.Generator) -> list:
         """Random shortcuts, as OMPL's shortcutPath: a straight object motion between two
@@ -402,7 +419,7 @@ class ClosedChainPlanner:
                     continue
                 (xi, qi), (xj, qj) = route[i], route[j]
                 way = self._follow(arms, xi, qi, xj, edge_valid, q1=qj)
-                meets = self._meets(way[-1], xj, qj, edge_valid) if way else None
+                meets = self._meets(arms, way[-1], xj, qj, edge_valid) if way else None
                 if meets is None:
                     continue
                 way = way[:len(way) - 1 + meets]
