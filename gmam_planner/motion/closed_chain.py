@@ -46,9 +46,8 @@ if TYPE_CHECKING:
 GRASP_TOLERANCE_M = 1e-3  # the contract: every point's grasps within 1 mm ...
 GRASP_TOLERANCE_RAD = 0.01  # ... and 0.01 rad
 MAX_JOINT_STEP = 0.1  # rad per joint between consecutive points: the search's step
-# The carry check's step: planner.check_resolution's default, at which plans are verified.
-# At the search's 0.05 rad, 3 of 10 routes of the tests' carry had a piece that fails at
-# 0.01; at 0.01 the planner took 0.84-1.90 s against 0.79-1.69 s (IK dominates).
+# planner.check_resolution's default: at the search's 0.05 rad, 3 of 10 routes of the tests'
+# carry had a piece failing at 0.01, which costs little more (0.84-1.90 s, not 0.79-1.69 s)
 CARRY_RESOLUTION = 0.01
 
 
@@ -80,9 +79,8 @@ class ChainSettings:
     position_step: float = 0.01  # m of object motion between points (about 0.04 rad of joint)
     yaw_step: float = 0.02  # rad of object yaw between points
     max_joint_step: float = MAX_JOINT_STEP
-    # each arm's IK tolerance about the object's nominal pose: two arms' errors add, and the
-    # first arm's angle error moves the others' grasps by the grasps' spacing times it (0.4 m
-    # on the tests' bar), so 0.3 mm + 0.3 mm + 0.4 m * 0.001 rad stays within 1 mm
+    # about the object's nominal pose: two arms' errors add, and the first one's angle moves
+    # the others' grasps by their spacing times it: 0.3 + 0.3 mm + 0.4 m * 0.001 rad <= 1 mm
     ik_tolerance_m: float = 0.3e-3
     ik_tolerance_rad: float = 0.001
     ik_iterations: int = 50
@@ -98,7 +96,7 @@ class ChainSettings:
 
 
 class _OutOfTime(Exception):
-    pass
+    """The query's time is up (raised from inside the search, answered as TIMEOUT)."""
 
 
 class _Tree:
@@ -157,12 +155,8 @@ class ClosedChainPlanner:
     # ---- kinematics -----------------------------------------------------------------------
 
     def _split(self, arms: tuple[str, ...], q: np.ndarray) -> dict[str, np.ndarray]:
-        out, i = {}, 0
-        for a in arms:
-            n = self.wc.dof(a)
-            out[a] = np.asarray(q[i:i + n], float)
-            i += n
-        return out
+        cuts = np.cumsum([self.wc.dof(a) for a in arms])[:-1]
+        return dict(zip(arms, np.split(np.asarray(q, float), cuts)))
 
     def object_pose(self, arm: str, q: np.ndarray) -> Pose:
         """Where ``arm`` at ``q`` holds the object."""
