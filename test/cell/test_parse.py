@@ -58,7 +58,8 @@ def test_bad_edge_value_is_quoted(tmp_path):
     assert "'a:zz'" in str(err)
 
 
-@pytest.mark.parametrize("name,n,stable,handoffs", [("shelves", 2, 2, 1), ("table", 4, 4, 5)])
+@pytest.mark.parametrize("name,n,stable,handoffs", [("shelves", 2, 2, 1), ("table", 4, 4, 5),
+                                                    ("six_arms", 6, 6, 5), ("eight_arms", 8, 8, 7)])
 def test_shipped_cells(name, n, stable, handoffs):
     from gmam_planner.automaton import build_automaton
     cell = load_cell(CONFIG / f"{name}.yaml")
@@ -69,7 +70,42 @@ def test_shipped_cells(name, n, stable, handoffs):
         assert cell.sig_s == () and s["edges"]["move"] == 0
 
 
-@pytest.mark.parametrize("name", ["shelves", "table"])
+def test_every_shipped_cell_file_loads_with_its_geometry():
+    """Every config/*.yaml is a cell the nodes can plan in: geometry, surfaces and SIGs valid, the
+    SIGs never complete by omission (a shipped cell states which pairs interact)."""
+    files = sorted(CONFIG.glob("*.yaml"))
+    assert {f.stem for f in files} >= {"shelves", "table", "six_arms", "eight_arms"}
+    for path in files:
+        cell = load_cell(path, require_geometry=True)
+        assert cell.name == path.stem, path
+        assert cell.sig_s is not None and cell.sig_h is not None, path
+        assert set(cell.arm_bindings) == set(cell.arms), path
+
+
+@pytest.mark.parametrize("name,robots", [("six_arms", 3), ("eight_arms", 4)])
+def test_the_line_cells_sigs_join_neighbours_only(name, robots):
+    """The six- and eight-arm cells are lines of Baxters: every SIG edge joins a robot's own two
+    arms or a robot's left arm and the next one's right arm, and SIG_h chains all of them."""
+    cell = load_cell(CONFIG / f"{name}.yaml", require_geometry=True)
+    assert len(cell.robots) == robots and len(cell.arms) == 2 * robots
+    ys = [r.base[1] for r in cell.robots]
+    assert ys == sorted(ys) and all(r.base[3] == 0.0 for r in cell.robots)  # a line, facing +x
+    order = {r.name: i for i, r in enumerate(cell.robots)}
+
+    def neighbours(u, v):
+        (a,), (b,) = u, v
+        ra, rb = cell.arm_bindings[a], cell.arm_bindings[b]
+        if ra.robot == rb.robot:
+            return True
+        (left, right) = (ra, rb) if order[ra.robot] < order[rb.robot] else (rb, ra)
+        return order[right.robot] == order[left.robot] + 1 and (left.side, right.side) == ("left", "right")
+
+    assert all(neighbours(u, v) for u, v in cell.sig_s + cell.sig_h)
+    assert len(cell.sig_h) == len(cell.arms) - 1  # a path through every arm
+    assert cell.start_surfaces == ("start_pad",) and cell.goal_surfaces == ("bin",)
+
+
+@pytest.mark.parametrize("name", ["shelves", "table", "six_arms", "eight_arms"])
 def test_the_shipped_cells_real_arm_settings_load_when_uncommented(tmp_path, name):
     """Each shipped cell carries the README's real-arm settings as comments; uncommented, they are
     parameters the cell reads, with the values shown, and the rest of the cell is unchanged."""
