@@ -24,6 +24,6 @@ def run(args: argparse.Namespace) -> int:
             raise ParameterError(name, value, f"must be in [1, {MAX_SIDE}] pixels")
     cell = load_cell(args.params, require_geometry=True)
     writable_file("--out", args.out, suffixes=(".png",))
-    Workcell(cell).render(args.out, width=args.width, height=args.height)
+    Workcell(cell).renderer.render(args.out, width=args.width, height=args.height)
     print(f"wrote {args.out}")
     return 0

@@ -24,3 +24,13 @@ def test_an_obstacle_where_the_arms_rest_is_named_with_what_it_touches(tmp_path,
 def test_a_params_file_that_cannot_be_read_is_named_as_the_option(tmp_path, capsys):
     assert main(["render", "--params", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "c.png")]) == 2
     assert f"parameter '--params' = '{tmp_path / 'none.yaml'}': cannot read file" in capsys.readouterr().err
+
+
+def test_a_shipped_cell_is_drawn_to_a_png_of_the_size_asked(tmp_path, capsys):
+    from PIL import Image
+    out = tmp_path / "six_arms.png"
+    assert main(["render", "--params", str(CONFIG / "six_arms.yaml"), "--out", str(out), "--width", "80",
+                 "--height", "60"]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    with Image.open(out) as im:
+        assert im.size == (80, 60) and len(set(im.convert("RGB").getdata())) > 1  # not a blank frame
