@@ -108,8 +108,10 @@ def result_row(query: int, method: str, seed: int, code: int, message: str, stat
     row["first_plan_time"] = float(stats.first_plan_time) if first else None
     row["first_path_duration"] = float(stats.first_path_duration) if first else None
     row["improvements"] = int(stats.improvements) if first else None
-    # every better plan: [s from the query's start, its path_duration]; the last is the plan's
-    row["anytime"] = [[float(t), float(d)] for t, d in stats.anytime] if success else []
+    # every better plan: [s from the query's start, its path_duration]; the last is the plan's.
+    # The fields, not PlanStatistics.anytime: stats may be the service's message.
+    pairs = zip(stats.improvement_times, stats.improvement_path_durations) if success else ()
+    row["anytime"] = [[float(t), float(d)] for t, d in pairs]
     row["stages"] = stages if success else None
     return row
 

@@ -33,6 +33,7 @@ def test_the_same_queries_run_through_the_service(small_bench, ros_env, tmp_path
         if r["success"]:  # the service's PlanStatistics carries the plan as found, too
             assert r["found_transitions"] >= r["transitions"] and r["shortcuts"] >= 0
             assert_stages_add_up(r)
+            assert r["anytime"][-1][1] == pytest.approx(r["path_duration"])  # the message's curve
     for m in METHODS:
         assert "mean_service_overhead" in svc["summary"][m]
     assert_summary_matches(svc["summary"], recompute(svc["rows"], METHODS))
