@@ -23,7 +23,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "that close to a robot's body (torso, pedestal, head; both closest approaches are "
                         "always printed; the planner keeps a margin only with collision.arm_clearance)")
     p.add_argument("--json", action="store_true",
-                   help="print one JSON object (ok, problems, the closest approaches in metres and seconds) "
+                   help="print one JSON object (ok, problems, the closest approaches in metres and seconds, "
+                        "max_grasp_deviation_m and _rad: 0 where no two arms hold the object at once) "
                         "instead of the text report; the exit status is the same")
 
 
@@ -36,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
         closest_approach,
         closest_arm_approach,
         closest_body_approach,
+        grasp_deviation,
     )
     if args.resolution is not None:
         args.resolution = check_resolution("--resolution", args.resolution)
@@ -57,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
         approach = closest_approach(wc, tr, args.resolution)
         arms_approach = closest_arm_approach(wc, tr, args.resolution)
         body_approach = closest_body_approach(wc, tr, args.resolution)
+        grasp_m, grasp_rad, holds = grasp_deviation(wc, tr)
     except CellMismatchError as exc:
         raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
     except BagError as exc:
@@ -80,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
             "duration": tr.duration, "resolution": args.resolution, "cell": cell.name,
             "closest_obstacle": _as_dict(approach, "what", "obstacle"),
             "closest_between_arms": _as_dict(arms_approach, "link_a", "link_b"),
-            "closest_to_body": _as_dict(body_approach, "link", "body")}))
+            "closest_to_body": _as_dict(body_approach, "link", "body"),
+            "max_grasp_deviation_m": grasp_m, "max_grasp_deviation_rad": grasp_rad}))
         return 1 if problems else 0
     if problems:
         print(f"FAILED: {bag}: {len(problems)} problem(s)")
@@ -88,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"  - {p}")
         return 1
     print(f"OK: {bag}: {len(tr.times)} points, {tr.duration:.2f} s, within the joint and velocity limits, "
-          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}; {between}; {bodies}")
+          f"collision-free at {args.resolution} rad in {cell.name}; {clearance}; {between}; {bodies}; "
+          f"{_rigid(grasp_m, grasp_rad, holds)}")
     return 0
 
 
@@ -104,6 +109,14 @@ def _report(found, what: str, note: str, nothing: str, gate: str, minimum: float
     if minimum is not None and d < minimum - CONTACT_TOLERANCE:
         problems.append(f"{line}, less than {gate} {minimum * 1000:.1f} mm")
     return line
+
+
+def _rigid(metres: float, radians: float, holds: int) -> str:
+    """The report's line on the grasps while two or more arms hold the object together."""
+    if not holds:
+        return "no two arms hold the object at once"
+    return (f"grasps rigid over {holds} hold(s) by two or more arms (largest deviation "
+            f"{metres * 1000:.3f} mm, {radians:.5f} rad)")
 
 
 def _as_dict(found, first: str, second: str) -> dict | None:

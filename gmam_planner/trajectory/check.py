@@ -11,6 +11,8 @@ the object's pose and the holding arms at every point) and re-checks, with the w
   tolerance of the goal;
 * the object never moves while nobody holds it, and only with an arm that holds it across the
   interval;
+* while two or more arms hold the object together, every grasp stays rigid: within
+  ``GRASP_TOLERANCE_M`` and ``GRASP_TOLERANCE_RAD`` of where it was when they took hold;
 * every interval is collision-free at ``resolution`` rad: the arms with each other and the
   cell, the object with both, only the holding hands touching it (each with the grasp it has
   at the interval's start).  At the cell's ``planner.check_resolution`` these are the samples
@@ -29,6 +31,7 @@ import numpy as np
 
 from ..cell.geometry import Pose
 from ..cell.model import CHECK_RESOLUTION, CHECK_RESOLUTION_RANGE
+from ..motion.closed_chain import GRASP_TOLERANCE_M, GRASP_TOLERANCE_RAD
 from .plan import Trajectory
 from .samples import interval_samples
 from .timing import MAX_STEP, holder_arms, workcell_joint_names
@@ -99,8 +102,40 @@ def check_trajectory(workcell: Workcell, trajectory: Trajectory, start_configs: 
                 tr.object_pose(i).distance(tr.object_pose(i - 1)) > 1e-6:
             problems.append(f"the object moves while resting at point {i}")
             break
+    dm, da, _ = grasp_deviation(wc, tr)
+    if dm > GRASP_TOLERANCE_M or da > GRASP_TOLERANCE_RAD:
+        problems.append(f"a grasp strays {dm * 1000:.2f} mm / {da:.4f} rad while arms hold the object "
+                        f"together (at most {GRASP_TOLERANCE_M * 1000:.0f} mm / {GRASP_TOLERANCE_RAD} rad)")
     problems += _collisions(wc, tr, arms, cols, resolution)
     return problems
+
+
+def grasp_deviation(workcell: Workcell, trajectory: Trajectory) -> tuple[float, float, int]:
+    """How far (m, rad) a grasp strays while two or more arms hold the object together (a
+    multi-arm carry, or the hold of a handoff): over each run of points with the same holders,
+    the largest difference between an arm's grasp frame in the object's frame and that arm's
+    at the run's first point, by forward kinematics of the trajectory's joints; and how many
+    such runs there are. (0, 0, 0) where no two arms hold it at once."""
+    wc, tr = workcell, trajectory
+    cols = _arm_columns(wc)
+    P = np.asarray(tr.positions, dtype=float)
+    dm = da = 0.0
+    runs, first = 0, {}
+    try:
+        for i, label in enumerate(tr.holding):
+            holders = holder_arms(label)
+            if len(holders) < 2:
+                continue
+            inv = tr.object_pose(i).inverse()
+            here = {a: inv * wc.kinematics.fk(a, P[i, cols[a]]) for a in holders}
+            if i == 0 or tr.holding[i - 1] != label:
+                runs, first = runs + 1, here
+                continue
+            for a in holders:
+                dm, da = max(dm, here[a].distance(first[a])), max(da, here[a].angle(first[a]))
+    finally:
+        wc.set_configs({a: wc.home(a) for a in wc.arms})
+    return dm, da, runs
 
 
 def trajectory_collisions(workcell: Workcell, trajectory: Trajectory,
@@ -332,4 +367,5 @@ def _margin_broken(wc, holders: list[str], carried: bool) -> str:
 
 
 __all__ = ["APPROACH_RANGE", "RESOLUTION", "check_resolution", "check_trajectory", "closest_approach",
-           "closest_arm_approach", "closest_body_approach", "mismatch", "trajectory_collisions"]
+           "closest_arm_approach", "closest_body_approach", "grasp_deviation", "mismatch",
+           "trajectory_collisions"]

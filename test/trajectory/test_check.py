@@ -18,6 +18,7 @@ from gmam_planner.trajectory.check import (
     closest_approach,
     closest_arm_approach,
     closest_body_approach,
+    grasp_deviation,
 )
 from planning_fixtures import recorded_bag, trajectory_copy
 
@@ -298,3 +299,57 @@ def test_closest_body_approach_is_the_arms_least_distance_to_the_robots_body(pla
     problems = json.loads(capsys.readouterr().out)["problems"]
     assert f"closest approach to a robot's body {d * 1000:.1f} mm ({link} to {body} at {t:.2f} s), " \
            f"less than --min-arm-clearance {(d + 0.001) * 1000:.1f} mm" in problems
+
+
+def test_a_handoff_holds_both_grasps_still_and_json_says_no_deviation(planned, tmp_path, capsys):
+    cell, wc, plan, _, _ = planned
+    holds = [h for h in plan.trajectory.holding if "+" in h]
+    assert holds  # this plan hands the object off: both hands hold it there
+    dm, da, runs = grasp_deviation(wc, plan.trajectory)
+    assert (dm, da) == (0.0, 0.0) and runs >= 1
+    recorded = recorded_bag(tmp_path, planned)
+    assert main(["check", str(recorded), "--params", str(SHELVES), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["max_grasp_deviation_m"] == 0.0 and report["max_grasp_deviation_rad"] == 0.0
+    assert main(["check", str(recorded), "--params", str(SHELVES)]) == 0
+    assert "grasps rigid over" in capsys.readouterr().out
+
+
+def test_a_two_arm_carry_passes_rigid_and_fails_when_one_hand_slips():
+    """A bar carried by both hands (the closed-chain planner's route), as a trajectory with the
+    object where the left hand holds it; one joint of the right arm moved mid-carry breaks it."""
+    from chain_fixtures import ARMS, GOAL, GRASPS, START, bar_workcell, holding
+    from gmam_planner.motion.closed_chain import (
+        GRASP_TOLERANCE_M,
+        ChainStatus,
+        ClosedChainPlanner,
+        carry_edge_valid,
+    )
+    from gmam_planner.trajectory.plan import Trajectory
+    from gmam_planner.trajectory.timing import workcell_joint_names
+    wc = bar_workcell({})
+    try:
+        qs, qg = holding(wc, START), holding(wc, GOAL)
+        planner = ClosedChainPlanner(wc, GRASPS, seed=0, seconds=20.0)
+        result = planner.plan(ARMS, qs, qg, carry_edge_valid(wc, ARMS, GRASPS))
+        assert result.status == ChainStatus.FOUND, result.reason
+        P = np.array(result.route)
+        objects = [wc.kinematics.fk("left", q[:7]) * GRASPS["left"].inverse() for q in P]
+        tr = Trajectory(workcell_joint_names(wc, list(wc.arms)), np.arange(len(P), dtype=float), P,
+                        np.array([np.r_[o.position, o.orientation] for o in objects]),
+                        ["left+right"] * len(P))
+        dm, da, runs = grasp_deviation(wc, tr)
+        assert runs == 1 and dm <= GRASP_TOLERANCE_M and da < 0.01
+        home = {a: P[0, 7 * i:7 * i + 7] for i, a in enumerate(wc.arms)}
+        rigid = check_trajectory(wc, tr, home, objects[0], objects[-1], 1e-3, start_holding="left+right")
+        assert not any("grasp strays" in p for p in rigid), rigid
+        slipped = copy.deepcopy(tr)
+        slipped.positions[len(P) // 2, 7] += 0.02  # the right arm's first joint
+        dm2, _, _ = grasp_deviation(wc, slipped)
+        assert dm2 > 5 * GRASP_TOLERANCE_M
+        problems = check_trajectory(wc, slipped, home, objects[0], objects[-1], 1e-3,
+                                    start_holding="left+right")
+        assert any(p.startswith("a grasp strays") and "while arms hold the object together" in p
+                   for p in problems), problems
+    finally:
+        wc.close()
