@@ -83,3 +83,11 @@ def impossible_bag_dirs(tmp: Path) -> dict[str, tuple[str, str]]:
     return {"under_a_file": (str(blocker / "bags"), f"{blocker} is a file, not a directory"),
             "a_file": (str(blocker), "exists and is not a directory"),
             "under_proc": ("/proc/gmam_bags", "cannot write there")}
+
+
+def shelves_for_two_arms(tmp: Path) -> Path:
+    """The Shelves cell with k = 2 (both arms carry together; no single-arm handoff edge): a
+    cell the automaton represents but the planner does not plan."""
+    def edit(p):
+        p["k"], p["sig_h"] = 2, [""]
+    return Path(shelves_edited(tmp, edit))

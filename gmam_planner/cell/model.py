@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .params import Params
+from .params import ParameterError, Params
 
 ArmSet = tuple[str, ...]  # k arm names, always in the order of ``Cell.arms``
 SigEdge = tuple[ArmSet, ArmSet]
@@ -187,6 +187,20 @@ ROBOT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 
 
+PLANNED_K = 1  # the size of the arm sets that preprocessing and the search plan transfers for
+
+
+def check_planned_k(cell: Cell) -> None:
+    """Refuse, naming ``k``, a cell whose transfers need more arms than are planned.  The
+    automaton represents any k (``gmam automaton`` and graph_node take it), but stable poses,
+    grasps, handoffs and the search are single-arm: with k = 2 preprocessing would find no
+    pose any arm set can hold and every query would fail for want of one."""
+    if cell.k != PLANNED_K:
+        raise ParameterError("k", cell.k, f"only k = {PLANNED_K} is planned: carries by {cell.k} arms "
+                             "together are not yet part of the preprocessing or the search "
+                             "(gmam automaton and graph_node take any k)")
+
+
 def format_arm_set(arm_set: ArmSet) -> str:
     return "+".join(arm_set)
 
@@ -198,5 +212,6 @@ def expand_path(text: str) -> Path:
 __all__ = [
     "ARM_JOINTS", "AT_HOME", "ArmBinding", "ArmSet", "Box", "Cell", "ObjectSpec", "PlannerParams",
            "PreprocessingParams",
-    "ROBOT_NAME", "Robot", "STABLE_CLEARANCE", "SigEdge", "expand_path", "format_arm_set",
+    "PLANNED_K", "ROBOT_NAME", "Robot", "STABLE_CLEARANCE", "SigEdge", "check_planned_k", "expand_path",
+    "format_arm_set",
 ]

@@ -27,7 +27,7 @@ from ..automaton import Automaton, build_automaton
 from ..baselines.online_transitions import OnlineExpander
 from ..baselines.random_mmp import RandomMMP
 from ..cell.geometry import Pose
-from ..cell.model import Cell
+from ..cell.model import Cell, check_planned_k
 from ..motion.roadmap import RoadmapGraph, RoadmapPlanner
 from ..motion.rrt_connect import DEFAULT_SAMPLES as RRT_SAMPLES
 from ..motion.rrt_connect import RRTConnectPlanner
@@ -69,6 +69,7 @@ class Planner:
 
     def __init__(self, cell: Cell, workcell: Workcell, automaton: Automaton, artifacts: Artifacts,
                  per_edge: int = 2, goal_bias: float = 0.1, rrt_samples: int = RRT_SAMPLES):
+        check_planned_k(cell)
         self.cell, self.wc, self.automaton, self.artifacts = cell, workcell, automaton, artifacts
         self.per_edge, self.goal_bias, self.rrt_samples = per_edge, goal_bias, rrt_samples
         self.graphs = {a: RoadmapGraph(artifacts.roadmaps[a]) for a in cell.arms}

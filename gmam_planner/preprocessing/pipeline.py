@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from ..cell.model import Cell
+from ..cell.model import Cell, check_planned_k
 from ..util.process_pool import stop_now
 from .artifacts import Artifacts
 from .cache import ArtifactCache, cache_key, cache_root
@@ -231,6 +231,7 @@ def preprocess(cell: Cell, cache_dir: str | Path | None = None, progress: bool =
     ``roadmaps`` builds the per-arm roadmaps instead of ``jobs`` local worker processes (e.g.
     :class:`~gmam_planner.preprocessing.cluster.ClusterRoadmaps`, one task per arm on a Dask
     cluster, each :func:`build_arm_roadmap`)."""
+    check_planned_k(cell)
     say = log or logger.info
     t_start = time.monotonic()
     root = cache_root(cell, cache_dir)

@@ -44,7 +44,7 @@ from gmam_msgs_py.plan_conv import fill_answer, request_from_msg
 from ..automaton import build_automaton
 from ..bags import write_new_plan_bag
 from ..bags.names import writable_bag_dir
-from ..cell.model import expand_path
+from ..cell.model import check_planned_k, expand_path
 from ..planner import Planner, PlanResult
 from ..search.gmam import PROGRESS_PERIOD, Progress
 from ..status import Status
@@ -78,7 +78,9 @@ class PlannerNode(Node):
         self.cell = load_node_cell(self, require_geometry=True, runtime=RUNTIME_PARAMETERS,
                                    apply=self._reconfigure,
                                    check=self._check_bag_dir)
-        # before the workcell (seconds to load): a node that could record nothing stops at once
+        # before the workcell (seconds to load): a node that could plan or record nothing stops
+        # at once instead of waiting for artifacts
+        check_planned_k(self.cell)
         self.bag_dir = writable_bag_dir(self.cell.planner.bag_dir)
         self.workcell = Workcell(self.cell)
         urdf = (find_share_dir() / BAXTER_URDF).read_text()

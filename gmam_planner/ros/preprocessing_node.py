@@ -15,6 +15,7 @@ from gmam_msgs.msg import Heuristic as HeuristicMsg
 from gmam_msgs.msg import RoadmapArray
 from gmam_msgs_py.artifacts_conv import artifacts_to_msgs
 
+from ..cell.model import check_planned_k
 from ..preprocessing.pipeline import preprocess
 from .common import LATCHED, run_node
 from .params import load_node_cell
@@ -28,6 +29,7 @@ class PreprocessingNode(Node):
     def __init__(self) -> None:
         super().__init__("preprocessing_node", allow_undeclared_parameters=True)  # see ros_params
         cell = load_node_cell(self, require_geometry=True)
+        check_planned_k(cell)
         log = self.get_logger()
         self._pubs = (
             self.create_publisher(ArtifactsMsg, ARTIFACTS_TOPIC, LATCHED),

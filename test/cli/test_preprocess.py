@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from cell_fixtures import shelves_for_two_arms
 from cluster_fixtures import free_port
 from conftest import CONFIG
 from gmam_planner.cli.main import main as gmam_main
@@ -32,3 +33,12 @@ def test_an_unreachable_scheduler_is_said_before_any_work(tmp_path, capsys, monk
     assert rc == 2 and time.monotonic() - t0 < 10
     assert "parameter '--scheduler'" in err and "no Dask scheduler answered within 1 s" in err
     assert not any((tmp_path / "c").glob("*.json"))  # nothing preprocessed
+
+
+def test_a_cell_of_two_arm_carries_is_refused_naming_k_and_its_automaton_still_builds(tmp_path, capsys):
+    params = str(shelves_for_two_arms(tmp_path))
+    rc = gmam_main(["preprocess", "--params", params, "--cache-dir", str(tmp_path / "c"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("gmam preprocess: parameter 'k' = 2: only k = 1 is planned"), err
+    assert not any((tmp_path / "c").glob("*.json"))
+    assert gmam_main(["automaton", "--params", params, "--json"]) == 0

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from cell_fixtures import SHELVES, broken_files, cell_with_bag_dir, impossible_bag_dirs
+from cell_fixtures import SHELVES, broken_files, cell_with_bag_dir, impossible_bag_dirs, shelves_for_two_arms
 from conftest import CONFIG
 from gmam_planner.ros.launcher import NODES, node_command
 
@@ -63,6 +63,16 @@ def test_planner_node_refuses_an_impossible_bag_dir_at_start_up(case, tmp_path, 
     assert proc.returncode == 2, lines
     assert len(lines) == 1 and f"parameter 'planner.bag_dir' = '{bag_dir}'" in lines[0], lines
     assert fragment in lines[0], lines
+
+
+@pytest.mark.parametrize("node", ["preprocessing_node", "planner_node"])
+def test_the_planning_nodes_refuse_a_cell_of_two_arm_carries_naming_k(node, tmp_path, ros_env):
+    """The planner node too, at once, rather than waiting for artifacts that never come."""
+    proc = run_node(node, shelves_for_two_arms(tmp_path), ros_env)
+    lines = [line for line in (proc.stdout + proc.stderr).splitlines() if line.strip()]
+    assert proc.returncode == 2, lines
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"[{node}] invalid cell parameters: parameter 'k' = 2: only k = 1 is planned")
 
 
 def test_the_graph_node_does_not_judge_the_bag_dir(tmp_path, ros_env):
