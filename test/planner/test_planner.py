@@ -198,8 +198,11 @@ def test_the_readme_plan_example_is_solved(setup):
 
 
 def test_timeout_returns_promptly(setup):
-    cell, wc, artifacts, planner, queries = setup
-    start, goal = queries[1]
+    cell, wc, artifacts, planner, _ = setup
+    # a query with no plan over the precomputed poses and grasps: every method is still
+    # searching after 5 s (G_MAM exhausts it after about 20 s), so a 0.3 s budget ends in a
+    # timeout however fast the machine and however warm the planner's caches
+    start, goal = random_queries(cell, wc, 4, seed=777)[3]
     for method in ("gmam", "random_mmp", "random_mmp_roadmap", "random_mmp_online"):
         # the work done, not the wall time: on a loaded machine the process waits for a core,
         # and that wait is no overrun of the deadline; work that ignored the deadline is
