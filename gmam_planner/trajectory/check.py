@@ -126,8 +126,7 @@ def grasp_deviation(workcell: Workcell, trajectory: Trajectory) -> tuple[float, 
             holders = holder_arms(label)
             if len(holders) < 2:
                 continue
-            inv = tr.object_pose(i).inverse()
-            here = {a: inv * wc.kinematics.fk(a, P[i, cols[a]]) for a in holders}
+            here = _grasps_at(wc, tr, P, cols, i, holders)
             if i == 0 or tr.holding[i - 1] != label:
                 runs, first = runs + 1, here
                 continue
@@ -192,8 +191,7 @@ def _each_sample(workcell, trajectory: Trajectory, resolution: float, look) -> N
             carrier = _carriers(holding, i)
             start = tr.object_pose(i - 1)
             moving = bool(carrier) and moves[i]
-            grasp = start.inverse() * wc.kinematics.fk(carrier[0],
-                                                       P[i - 1][cols[carrier[0]]]) if moving else None
+            grasp = _grasps_at(wc, tr, P, cols, i - 1, carrier[:1])[carrier[0]] if moving else None
             for s, q in enumerate(samples, 1):
                 t = t0 + (t1 - t0) * s / len(samples)
                 if s == len(samples):  # the last sample is point i itself
@@ -286,6 +284,13 @@ def closest_body_approach(workcell: Workcell, trajectory: Trajectory, resolution
                          lambda sample: wc.distances.closest_to_bodies(within, carried=bool(sample.held)))
 
 
+def _grasps_at(wc, tr: Trajectory, P: np.ndarray, cols: dict, i: int, arms) -> dict[str, Pose]:
+    """Each of ``arms``' grasp frame in the object's frame at point ``i`` (the trajectory's
+    object pose there), by forward kinematics; the arms are left at that point."""
+    inv = tr.object_pose(i).inverse()
+    return {a: inv * wc.kinematics.fk(a, P[i, cols[a]]) for a in arms}
+
+
 def _arm_columns(workcell) -> dict[str, slice]:
     """Each arm's columns of a trajectory's positions (arms in cell order, all with one dof)."""
     dof = len(workcell.joint_names(workcell.arms[0]))
@@ -309,7 +314,7 @@ def _collisions(wc, tr: Trajectory, arms: list[str], cols: dict, resolution: flo
             pa = tr.object_pose(i - 1)
             carried = _object_moves(tr, i)
             holders = before if before == after else sorted(set(before) | set(after))
-            grasps = {a: pa.inverse() * wc.kinematics.fk(a, qa[cols[a]]) for a in holders}
+            grasps = _grasps_at(wc, tr, P, cols, i - 1, holders)
             carrier = _carriers(tr.holding, i)
             if carried and not carrier:
                 return [f"the object moves between points {i - 1} and {i} with no arm holding it throughout"]
