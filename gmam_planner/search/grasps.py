@@ -93,14 +93,14 @@ class GraspSolver:
             holding[a] = ctx.grasp_pose[g]
         wc = ctx.wc
 
+        def valid(q: np.ndarray) -> bool:
+            configs[arm] = q
+            return wc.state_valid(configs, pose, holding)
+
         def solve(seed: np.ndarray | None) -> np.ndarray | None:
-            q = wc.kinematics.ik(arm, target, rng, seed_q=seed, restarts=restarts)
+            q = wc.kinematics.ik(arm, target, rng, seed_q=seed, restarts=restarts, accept=valid)
             if q is not None and not invariant:
                 self.lines.mark_query_config(q)
-            if q is not None:
-                configs[arm] = q
-                if not wc.state_valid(configs, pose, holding):
-                    q = None
             return q
 
         q = solve(seed_q)

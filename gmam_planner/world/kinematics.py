@@ -10,7 +10,7 @@ IK checks its answers with the workcell's ``arm_valid``.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -58,11 +58,14 @@ class Kinematics:
     def ik(self, arm: str, target: Pose, rng: np.random.Generator, seed_q: np.ndarray | None = None,
            restarts: int = 8,
            tol_pos: float = 0.005, tol_ang: float = 0.05, max_iterations: int = 200,
-           check_collision: bool = True, damping: float | None = None) -> np.ndarray | None:
+           check_collision: bool = True, damping: float | None = None,
+           accept: Callable[[np.ndarray], bool] | None = None) -> np.ndarray | None:
         """A collision-free (``arm_valid``) configuration whose grasp frame is at ``target``.
 
         Tries ``seed_q`` (or the home configuration) first, then ``restarts`` random seeds.
         ``damping``: every joint's damping in pybullet's solver (None: pybullet's default).
+        ``accept``: a further test of a solution (e.g. against the object the hand holds); a
+        solution it rejects is an IK branch like a colliding one, and the next seed is tried.
         Returns None when no attempt is within ``tol_pos`` (m) and ``tol_ang`` (rad).  The
         arm is left at its previous configuration.
         """
@@ -88,6 +91,8 @@ class Kinematics:
             if got.distance(target) > tol_pos or got.angle(target) > tol_ang:
                 continue
             if check_collision and not self._wc.arm_valid(arm, q):
+                continue
+            if accept is not None and not accept(q):
                 continue
             result = q
             break

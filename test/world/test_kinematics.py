@@ -77,6 +77,31 @@ def test_ik_out_of_reach_fails_at_once_and_draws_its_seeds(table):
     assert a.random() == b.random()
 
 
+def test_ik_tries_the_next_seed_when_accept_rejects_a_solution(table):
+    """A solution the caller's ``accept`` rejects (e.g. a hand in the held object) counts as
+    a failed branch: IK goes on to its restarts and returns the first accepted one, or None."""
+    arm = table.arms[0]
+    rng = np.random.default_rng(4)
+    q0 = table.home(arm) + 0.2
+    target = table.kinematics.fk(arm, q0)
+    first = table.kinematics.ik(arm, target, np.random.default_rng(8), seed_q=q0, restarts=8)
+    assert first is not None and np.allclose(first, q0, atol=1e-3)  # the seed itself solves it
+    seen = []
+
+    def not_the_seed(q: np.ndarray) -> bool:
+        seen.append(q)
+        return not np.allclose(q, first, atol=1e-2)
+
+    other = table.kinematics.ik(arm, target, np.random.default_rng(8), seed_q=q0, restarts=8,
+                                accept=not_the_seed)
+    assert other is not None and len(seen) >= 2  # a random restart found another branch
+    assert not np.allclose(other, first, atol=1e-2)
+    got = table.kinematics.fk(arm, other)
+    assert got.distance(target) <= 0.005 and got.angle(target) <= 0.05
+    assert table.kinematics.ik(arm, target, rng, seed_q=q0, restarts=3, accept=lambda q: False) is None
+    table.set_configs({a: table.home(a) for a in table.arms})
+
+
 def test_grasp_frame_convention(shelves):
     """Grasp frame 1.5 cm behind the <side>_gripper frame, z = approach, y = fingers."""
     q = np.zeros(7)
