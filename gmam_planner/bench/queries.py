@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..cell.geometry import Pose
-from ..cell.model import Cell
+from ..cell.model import Cell, check_planned_k
 from ..cell.params import ParameterError
 from ..preprocessing.grasps import make_context, solve_grasps
 from ..preprocessing.stable_poses import sample_surface_pose
@@ -61,6 +61,7 @@ def random_queries(cell: Cell, workcell: Workcell, count: int, seed: int,
     """``count`` (start, goal) pairs, deterministic for ``seed``; with ``progress``, a bar on
     stderr (each takes about 0.1-0.3 s of IK)."""
     from tqdm import tqdm
+    check_planned_k(cell)  # else every surface would be "one no arm set can grasp"
     ctx = make_context(workcell, cell)
     rng = np.random.default_rng([int(seed) % (2 ** 32), 7])
     out = []

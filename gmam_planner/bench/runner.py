@@ -19,7 +19,6 @@ CLI, so that this module never imports ROS.  The rows and statistics are :mod:`.
 """
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import os
@@ -30,6 +29,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Sequence
 
+from ..util.files import output_dir
 from ..util.files import write_bytes_atomically as atomic_write  # results.json, summary.md
 from ..util.stdio import quiet_stdout
 from .config import BenchConfig, validate
@@ -151,26 +151,21 @@ def run_bench(config: BenchConfig, write: bool = True, solver: Solver | None = N
     """
     if config.via_service and solver is None:
         raise ValueError("via_service: pass solver=gmam_planner.ros.service_bench.solve_via_service")
-    existed = Path(config.out).exists()
+    created = not Path(config.out).exists()
     cell = validate(config)
     started, t0 = time.time(), time.monotonic()
     cluster = None
-    if config.scheduler is not None:  # connect first: a bad address fails in seconds
-        from .cluster import open_cluster
-        try:
+    # a cell refused later (by preprocessing, say), like a bad argument, leaves no empty
+    # output directory behind
+    with output_dir("--out", config.out, created) as out:
+        if config.scheduler is not None:  # connect first: a bad address fails in seconds
+            from .cluster import open_cluster
             cluster = open_cluster(config, cell)
-        except BaseException:
-            if not existed:  # as a bad argument does, leave no (empty) output directory behind
-                with contextlib.suppress(OSError):
-                    Path(config.out).rmdir()
-            raise
-    try:
-        out = Path(config.out)
-        out.mkdir(parents=True, exist_ok=True)
-        return _run(config, cell, out, started, t0, write, solver, cluster)
-    finally:
-        if cluster is not None:
-            cluster.executor.close()
+        try:
+            return _run(config, cell, out, started, t0, write, solver, cluster)
+        finally:
+            if cluster is not None:
+                cluster.executor.close()
 
 
 def _run(config: BenchConfig, cell: Cell, out: Path, started: float, t0: float, write: bool,

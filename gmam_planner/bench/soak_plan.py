@@ -88,8 +88,9 @@ class SoakConfig:
     argv: list[str] = field(default_factory=list)
 
     def check(self) -> None:
-        from ..cell.params import ParameterError
+        from ..cell.params import ParameterError, check_seed
 
+        check_seed("--seed", self.seed)
         for name in ("requests", "kills", "corruptions", "rebuilds", "warmup"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"--{name}", getattr(self, name), "must be >= 0")

@@ -87,6 +87,16 @@ _CellLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _con
 _SECTIONS = ("/**", "**")
 
 
+def yaml_problem(exc: yaml.YAMLError) -> str:
+    """PyYAML's error in one line: what was found where (line, column: 1-based), after what it
+    was doing (its own text quotes the offending lines under a caret, over several lines)."""
+    if not isinstance(exc, yaml.MarkedYAMLError):
+        return " ".join(str(exc).split())
+    return ": ".join(f"{text} (line {mark.line + 1}, column {mark.column + 1})" if mark else text
+                     for text, mark in ((exc.context, exc.context_mark), (exc.problem, exc.problem_mark))
+                     if text)
+
+
 def load_params_file(path: str | Path) -> Params:
     """Read a ROS 2 parameters file into a flat ``{dotted_name: value}`` dict.
 
@@ -101,7 +111,7 @@ def load_params_file(path: str | Path) -> Params:
     except UnicodeDecodeError as exc:
         raise ParameterError("params", str(path), f"not a UTF-8 text file (byte {exc.start})") from exc
     except yaml.YAMLError as exc:
-        raise ParameterError("params", str(path), f"not valid YAML: {exc}") from exc
+        raise ParameterError("params", str(path), f"not valid YAML: {yaml_problem(exc)}") from exc
     if not isinstance(doc, Mapping) or not any(section in doc for section in _SECTIONS):
         raise ParameterError("params", str(path),
                              "expected a ROS 2 parameters file ('/**: ros__parameters: ...')")

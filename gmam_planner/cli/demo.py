@@ -13,14 +13,18 @@ import sys
 from typing import TYPE_CHECKING
 
 from ..bags.names import writable_bag_dir
+from ..cell.model import check_planned_k
 from ..cell.params import ParameterError, check_seed
 from ..cell.parse import load_cell
 from ..planner.request import RequestError, request_timeout
 from ..ros.launcher import Launch
-from ..util.files import writable_dir
+from ..util.files import output_dir
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from ..cell.geometry import Pose
+    from ..cell.model import Cell
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -39,9 +43,14 @@ def run(args: argparse.Namespace) -> int:
     except RequestError as exc:
         raise ParameterError("--timeout", args.timeout, exc.reason) from None
     cell = load_cell(args.params, require_geometry=True)
+    check_planned_k(cell)
     writable_bag_dir(cell.planner.bag_dir)  # the demo records its plan there (and the node stops on it)
-    out = writable_dir("--out", args.out)
-    start, goal = random_queries(cell, Workcell(cell), 1, args.seed)[0]
+    with output_dir("--out", args.out) as out:
+        start, goal = random_queries(cell, Workcell(cell), 1, args.seed)[0]
+    return _demo(args, cell, out, start, goal)
+
+
+def _demo(args: argparse.Namespace, cell: Cell, out: Path, start: Pose, goal: Pose) -> int:
     gmam = [sys.executable, "-m", "gmam_planner.cli"]
     log_path = out / "demo_nodes.log"
     print(f"demo: cell '{cell.name}', query {args.seed}: start {fmt(start)} -> goal {fmt(goal)}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from typing import TYPE_CHECKING, Any, Sequence
 
 from ..cell.params import ParameterError, check_seed
@@ -173,9 +174,23 @@ def run(args: argparse.Namespace) -> int:
                                                                                           fields)
     if res is None:
         return 1
-    out = summary(res, cell.arms if cell is not None else None)
+    mismatch = _other_cell(res, cell) if cell is not None else None
+    out = summary(res, cell.arms if cell is not None and mismatch is None else None)
     print(json.dumps(out)) if args.json else print_summary(out)
+    if mismatch is not None:  # the plan stands (and its bag); what --params says of it does not
+        raise ParameterError("--params", args.params, f"not the cell the planner serves: {mismatch}")
     return 0 if res.success and not res.bag_error else 1  # --record and no bag: not done
+
+
+def _other_cell(res: Any, cell: Cell) -> str | None:
+    """Why the response is not a plan of ``cell`` (its joints or its arms), or None."""
+    from ..trajectory.timing import holder_arms
+    names = list(res.trajectory.joint_names)
+    if names and set(names) != {j for a in cell.arms for j in cell.joint_names(a)}:
+        return f"the plan moves {', '.join(names[:3])}{', ...' if len(names) > 3 else ''} " \
+               f"({len(names)} joints)"
+    other = sorted({a for label in res.holding for a in holder_arms(label)} - set(cell.arms))
+    return f"the plan's arms include {', '.join(other)}" if other else None
 
 
 def _call_service(args: argparse.Namespace, start, goal, fields: dict) -> Any:
@@ -183,12 +198,13 @@ def _call_service(args: argparse.Namespace, start, goal, fields: dict) -> Any:
     client = PlanClient()
     try:
         if not client.wait(args.wait):
-            print(f"gmam plan: service {client.client.srv_name} not available after {args.wait:.0f} s")
+            print(f"gmam plan: service {client.client.srv_name} not available after {args.wait:.0f} s",
+                  file=sys.stderr)
             return None
         res = client.call_ready(make_request(start, goal, **fields),
                                 args.wait + max(args.timeout, args.planning_time, 60.0))
         if res is None:
-            print("gmam plan: no response")
+            print("gmam plan: no response", file=sys.stderr)
         return res
     finally:
         client.close()
@@ -211,7 +227,7 @@ def _call_action(args: argparse.Namespace, cell: Cell | None, start, goal, field
     client = PlanActionClient()
     try:
         if not client.wait(args.wait):
-            print(f"gmam plan: action {PLAN_ACTION} not available after {args.wait:.0f} s")
+            print(f"gmam plan: action {PLAN_ACTION} not available after {args.wait:.0f} s", file=sys.stderr)
             return None
         deadline = time.monotonic() + args.wait
         while True:
@@ -219,22 +235,22 @@ def _call_action(args: argparse.Namespace, cell: Cell | None, start, goal, field
             handle = client.send(make_request(start, goal, message_type=PlanAction.Goal, **fields), line,
                                  timeout=args.wait)
             if handle is None:
-                print("gmam plan: the goal was not accepted")
+                print("gmam plan: the goal was not accepted", file=sys.stderr)
                 return None
             res, goal_status = handle.result(args.wait + max(args.timeout, budget, 60.0))
             line.close()
             if res is None:
-                print("gmam plan: no result")
+                print("gmam plan: no result", file=sys.stderr)
                 return None
             if res.status != Status.NOT_READY or time.monotonic() > deadline:
                 break
             time.sleep(1.0)
         if goal_status == GoalStatus.STATUS_ABORTED:
-            print("gmam plan: the planner aborted the goal (its log says why)")
+            print("gmam plan: the planner aborted the goal (its log says why)", file=sys.stderr)
             return None
         if goal_status == GoalStatus.STATUS_CANCELED:
             print("gmam plan: cancelled; " + ("the best plan found so far:" if res.success
-                                              else "no plan yet"))
+                                              else "no plan yet"), file=sys.stderr)
         return res
     finally:
         client.close()

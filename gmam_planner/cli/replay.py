@@ -2,10 +2,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 
 from ..cell.params import ParameterError
-from ..util.files import writable_dir, writable_file
+from ..util.files import output_dir, writable_file
+
+MAX_FPS = 50
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -46,8 +49,9 @@ def run(args: argparse.Namespace) -> int:
     bag = require_bag(args.bag)
     if not args.rate > 0:  # NaN too; inf publishes as fast as possible
         raise ParameterError("--rate", args.rate, "must be > 0")
-    if args.fps < 1:
-        raise ParameterError("--fps", args.fps, "must be >= 1")
+    if not 1 <= args.fps <= MAX_FPS:
+        raise ParameterError("--fps", args.fps, f"must be in [1, {MAX_FPS}] (a GIF frame lasts at least "
+                                                "2/100 s; each frame takes about 0.5 s to render)")
     for option, seconds in (("--wait", args.wait), ("--linger", args.linger)):
         if not 0 <= seconds < float("inf"):
             raise ParameterError(option, seconds, "must be a finite number of seconds >= 0")
@@ -59,10 +63,12 @@ def run(args: argparse.Namespace) -> int:
             raise ParameterError("--params", None, "--render needs the cell file the bag was planned in")
         cell = load_cell(args.params, require_geometry=True)
         # OUT.gif is one file, anything else a folder of frames (as render_bag writes them)
-        (writable_file if Path(args.render).suffix.lower() == ".gif" else writable_dir)("--render",
-                                                                                        args.render)
+        gif = Path(args.render).suffix.lower() == ".gif"
+        if gif:
+            writable_file("--render", args.render)
         try:
-            render_bag(bag, Path(args.render), cell, fps=args.fps)
+            with contextlib.nullcontext() if gif else output_dir("--render", args.render):
+                render_bag(bag, Path(args.render), cell, fps=args.fps)
         except CellMismatchError as exc:
             raise ParameterError("--params", args.params, f"not the cell of this bag: {exc}") from None
         except BagError as exc:

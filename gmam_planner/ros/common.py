@@ -97,19 +97,8 @@ def unreadable_params_file(path: str) -> str | None:
     except ParameterError as exc:
         if exc.__cause__ is None:  # it reads; its content is refused later, naming the parameter
             return None
-        return f"cannot read the parameters file '{path}': {one_line(exc.reason, exc.__cause__)}"
+        return f"cannot read the parameters file '{path}': {exc.reason}"
     return None
-
-
-def one_line(reason: str, cause: BaseException | None = None) -> str:
-    """``reason`` in one line; a YAML error as what was found where (line, column: 1-based)."""
-    import yaml
-    if isinstance(cause, yaml.MarkedYAMLError):
-        parts = [f"{text} (line {mark.line + 1}, column {mark.column + 1})" if mark else text
-                 for text, mark in ((cause.context, cause.context_mark), (cause.problem, cause.problem_mark))
-                 if text]
-        return "not valid YAML: " + ": ".join(parts)
-    return " ".join(reason.split())
 
 
 def init_rclpy(args: list[str]) -> str | None:

@@ -68,6 +68,7 @@ from ..bench.soak_plan import (
     progress_bar,
     table,
 )
+from ..util.files import output_dir, write_bytes_atomically
 from .soak_clients import run_soak_phase
 
 if TYPE_CHECKING:
@@ -330,16 +331,22 @@ def run(config: SoakConfig) -> dict:
     config.check()
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(201, 232)))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from ..cell.model import check_planned_k
+    from ..cell.parse import load_cell
+
+    cell = load_cell(config.params, require_geometry=True)
+    check_planned_k(cell)
+    with output_dir("--out", config.out) as out:  # before minutes of work
+        return _run(config, cell, out)
+
+
+def _run(config: SoakConfig, cell: Cell, out: Path) -> dict:
     from ..bags.names import writable_bag_dir
     from ..bench.queries import random_queries
-    from ..cell.parse import load_cell
     from ..preprocessing.pipeline import preprocess
-    from ..util.files import writable_dir
     from ..world.workcell import Workcell
 
-    out = writable_dir("--out", config.out)  # before minutes of work
     t_start = time.monotonic()
-    cell = load_cell(config.params, require_geometry=True)
     preprocess(cell, progress=config.progress)  # the nodes then load it from the cache
     wc = Workcell(cell)
     doc: dict[str, Any] = {"meta": meta(config, cell)}
@@ -366,8 +373,8 @@ def run(config: SoakConfig) -> dict:
     finally:
         wc.close()
     doc["meta"]["wall_s"] = round(time.monotonic() - t_start, 1)
-    (out / "soak.json").write_text(json.dumps(doc, indent=1, default=json_default))
-    (out / "soak.md").write_text(table(doc) + "\n")
+    write_bytes_atomically(out / "soak.json", json.dumps(doc, indent=1, default=json_default))
+    write_bytes_atomically(out / "soak.md", table(doc) + "\n")
     return doc
 
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 from ..cell.params import ParameterError
 
@@ -39,6 +40,25 @@ def writable_dir(name: str, path: str | os.PathLike[str]) -> Path:
         raise ParameterError(name, str(path), "exists and is not a directory")
     _probe(name, path, directory)
     return directory
+
+
+@contextlib.contextmanager
+def output_dir(name: str, path: str | os.PathLike[str], created: bool | None = None) -> Iterator[Path]:
+    """:func:`writable_dir` for the work that fills it: a directory that did not exist before
+    is removed again when the work fails before writing anything there, so a cell refused
+    after the arguments were checked leaves no empty output directory behind.  ``created``:
+    whether the caller's run made the directory (when an argument check already probed it);
+    None: whether it is missing now."""
+    if created is None:
+        created = not Path(path).exists()
+    directory = writable_dir(name, path)
+    try:
+        yield directory
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):  # not empty: what was written stays
+                directory.rmdir()
+        raise
 
 
 def writable_file(name: str, path: str | os.PathLike[str], suffixes: tuple[str, ...] = ()) -> Path:
@@ -90,6 +110,9 @@ def replace_atomically(path: str | os.PathLike[str], write: Callable[[Path], Non
                                dir=path.parent)
     os.close(fd)
     try:
+        # mkstemp makes the file private (0600); the result gets the mode a plain open()
+        # would give it: the file's own where it exists, else 0666 less the umask
+        os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode) if path.exists() else _new_file_mode())
         write(Path(tmp))
         fsync_file(tmp)
         os.replace(tmp, path)
@@ -101,6 +124,16 @@ def replace_atomically(path: str | os.PathLike[str], write: Callable[[Path], Non
     return path
 
 
+def _new_file_mode() -> int:
+    try:  # Linux says it without changing it (other threads may be creating files)
+        with open("/proc/self/status") as status:
+            mask = next(int(line.split()[1], 8) for line in status if line.startswith("Umask:"))
+    except (OSError, StopIteration, ValueError):
+        mask = os.umask(0o022)  # reading it means setting it: put it back at once
+        os.umask(mask)
+    return 0o666 & ~mask
+
+
 def write_bytes_atomically(path: str | os.PathLike[str], data: bytes | str,
                            suffix: str | None = None) -> Path:
     """``path`` holding ``data`` (str as UTF-8), written by :func:`replace_atomically`."""
@@ -108,5 +141,5 @@ def write_bytes_atomically(path: str | os.PathLike[str], data: bytes | str,
     return replace_atomically(path, lambda tmp: tmp.write_bytes(payload), suffix=suffix)
 
 
-__all__ = ["fsync_dir", "fsync_file", "replace_atomically", "writable_dir", "writable_file",
+__all__ = ["fsync_dir", "fsync_file", "output_dir", "replace_atomically", "writable_dir", "writable_file",
            "write_bytes_atomically"]

@@ -72,3 +72,14 @@ def test_an_anchor_without_alias_is_read_by_both(tmp_path, ros_env):
     path = tmp_path / "anchor.yaml"
     path.write_text(SHELVES.read_text().replace("      baxter: {model:", "      baxter: &robot {model:"))
     assert load_cell(path).arms == ("left", "right")
+
+
+def test_a_yaml_error_is_one_line_that_places_it(tmp_path):
+    """PyYAML's multi-line report, caret and all, becomes what was found where."""
+    path, _ = broken_files(tmp_path)["missing_bracket"]
+    with pytest.raises(ParameterError) as info:
+        load_params_file(path)
+    message = str(info.value)
+    assert "\n" not in message and "^" not in message
+    assert message.startswith(f"parameter 'params' = '{path}': not valid YAML: while parsing a flow sequence "
+                              "(line 16, column 11): expected ',' or ']', but got ':' (line 17, column 6)")

@@ -128,3 +128,29 @@ def test_gmam_plan_lists_the_gripper_events_when_it_knows_the_cells_arms(capsys)
                                       "end": pytest.approx(t, abs=1e-9)}]  # times to the ns, as sent
     print_summary(out)
     assert f"grippers: a close at {t:.2f} s\n" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("cell,why", [
+    ("shelves.yaml", "the plan's arms include a"),  # the same joints, other arm names
+    ("table.yaml", "the plan moves baxter/left_s0, baxter/left_s1, baxter/left_e0, ... (14 joints)"),
+])
+def test_a_plan_of_another_cell_than_params_is_printed_then_params_is_named(fake_service, capsys, cell, why):
+    """The planner serves one cell, --params names another: the plan (and its bag) stand and
+    are printed, then the mismatch is one line naming --params, exit 2; no traceback."""
+    from gmam_planner.cli.main import main
+    fake_service.response = answer(bag_path="/data/bags/plan_1")
+    params = str(CONFIG / cell)
+    assert main(ARGS + ["--params", params]) == 2
+    captured = capsys.readouterr()
+    assert captured.out.startswith("OK (status 0): plan found")
+    assert "  bag: /data/bags/plan_1\n" in captured.out
+    assert captured.err == \
+        f"gmam plan: parameter '--params' = '{params}': not the cell the planner serves: {why}\n"
+
+
+def test_a_missing_service_is_said_on_stderr_so_json_output_stays_json(fake_service, monkeypatch, capsys):
+    from gmam_planner.cli.main import main
+    monkeypatch.setattr(FakeClient, "wait", lambda self, timeout: False)
+    assert main(ARGS + ["--json", "--wait", "0"]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and "gmam plan: service /gmam/plan_manipulation not available" in captured.err

@@ -55,3 +55,41 @@ def test_output_directories_are_made_and_probed_without_leftovers(tmp_path):
         writable_dir("--out", target)
     with pytest.raises(ParameterError, match="is a directory, not a file"):
         writable_file("--out", tmp_path / "run")
+
+
+def test_a_written_file_gets_the_mode_open_would_give_it(tmp_path):
+    """Not mkstemp's private 0600: 0666 less the umask for a new file, the old file's mode
+    for a replaced one."""
+    from gmam_planner.util.files import write_bytes_atomically
+    old = os.umask(0o027)
+    try:
+        new = write_bytes_atomically(tmp_path / "summary.md", "# results\n")
+        assert new.stat().st_mode & 0o777 == 0o640
+        new.chmod(0o604)
+        write_bytes_atomically(new, "# again\n")
+        assert new.stat().st_mode & 0o777 == 0o604
+    finally:
+        os.umask(old)
+
+
+def test_an_output_dir_made_for_work_that_fails_is_removed(tmp_path):
+    """A directory output_dir created goes again when the work fails with it empty; one that
+    existed, or holds what the work wrote, stays."""
+    from gmam_planner.util.files import output_dir
+    with pytest.raises(RuntimeError):
+        with output_dir("--out", tmp_path / "made" / "out"):
+            raise RuntimeError("cell refused")
+    assert not (tmp_path / "made" / "out").exists()
+    (tmp_path / "kept").mkdir()
+    with pytest.raises(RuntimeError):
+        with output_dir("--out", tmp_path / "kept"):
+            raise RuntimeError("cell refused")
+    assert (tmp_path / "kept").is_dir()
+    with pytest.raises(RuntimeError):
+        with output_dir("--out", tmp_path / "partial") as out:
+            (out / "log.txt").write_text("what ran")
+            raise RuntimeError("failed later")
+    assert (tmp_path / "partial" / "log.txt").read_text() == "what ran"
+    with output_dir("--out", tmp_path / "fine") as out:
+        pass
+    assert out.is_dir()
