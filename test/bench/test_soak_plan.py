@@ -35,7 +35,7 @@ def test_a_refusal_must_name_the_field():
 
 
 @pytest.mark.parametrize("name, value", [("requests", -1), ("clients", 0), ("queries", 0),
-                                         ("warmup", -1)])
+                                         ("warmup", -1), ("seed", -1), ("seed", 2 ** 32)])
 def test_bad_settings_name_the_option(name, value):
     config = SoakConfig(params="x", **{name: value})
     with pytest.raises(ParameterError, match=f"--{name}"):

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from bag_fixtures import OLD_BAG
-from cell_fixtures import cell_with_bag_dir, impossible_bag_dirs
+from cell_fixtures import cell_with_bag_dir, impossible_bag_dirs, shelves_for_two_arms
 from conftest import CONFIG
 from gmam_planner.cli.main import main
 
@@ -99,6 +99,22 @@ def test_the_commands_that_start_the_planner_refuse_it_too(command, case, tmp_pa
     assert len(err) == 1 and f"parameter 'planner.bag_dir' = '{bag_dir}'" in err[0], err
     assert fragment in err[0], err
     assert not (tmp_path / "demo").exists() and not (tmp_path / "bench").exists()
+
+
+@pytest.mark.parametrize("command", [["launch"], ["demo", "--out", "{tmp}/out"], ["queries", "--count", "1"],
+                                     ["soak", "--out", "{tmp}/out"],
+                                     ["bench", "--queries", "1", "--cache-dir", "{tmp}/cache",
+                                      "--out", "{tmp}/out"]])
+def test_a_cell_with_k_above_one_is_refused_naming_k_before_any_work(command, tmp_path, capsys):
+    """Not as a node's exit status, nor as "no arm can grasp" on every surface; no output
+    directory is left behind, even where the arguments were checked (and --out made) first."""
+    from gmam_planner.cli.main import main
+    params = str(shelves_for_two_arms(tmp_path))
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in command] + ["--params", params]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "parameter 'k' = 2: only k = 1 is planned" in err[0], err
+    assert not (tmp_path / "out").exists()
 
 
 def _children(pid: int) -> list[int]:

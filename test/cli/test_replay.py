@@ -43,6 +43,9 @@ def test_rendering_a_bag_in_another_cell_names_the_cell_file(tmp_path, capsys):
     assert main(["replay", str(OLD_BAG), "--params", table, "--render", str(tmp_path / "x.gif"), "--fps",
                  "0"]) == 2
     assert "parameter '--fps' = 0" in capsys.readouterr().err
+    assert main(["replay", str(OLD_BAG), "--params", table, "--render", str(tmp_path / "x.gif"), "--fps",
+                 "100000"]) == 2  # half a second a frame: days of rendering
+    assert "parameter '--fps' = 100000: must be in [1, 50]" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("where", ["message", "summary"])
