@@ -32,6 +32,9 @@ STABLE, HANDOFF = "stable", "handoff"
 EDGE_TYPES = ("regrasp", "transfer", "move", "handoff_transfer", "handoff_handoff", "handoff_regrasp")
 # The paper's mode counts ("21 states and 117 edges" for n=6, k=1) leave these out.
 PAPER_EXCLUDED_TYPES = ("handoff_regrasp",)
+# The largest graph built (about 5 s): beyond it, complete-SIG graphs are only counted, by
+# the closed forms, which agree with the built graphs (test/cli/test_automaton.py)
+BUILD_LIMIT = 500_000
 
 
 @dataclass(frozen=True)

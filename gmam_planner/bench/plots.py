@@ -32,13 +32,18 @@ def plot_automaton(automaton: Automaton, path: str | Path) -> None:
     # two of them overlap (two opposite pairs would share the centre otherwise).
     handoffs = [i for i, s in enumerate(automaton.states) if s.kind != STABLE]
 
+    # (the gap shrinks with their number, and a handoff that finds no free place within one
+    # turn takes the last it tried: more than 2 pi / 0.35 handoffs cannot all be 0.35 apart)
+    gap = min(0.35, 2 * math.pi / max(1, len(handoffs)))
     taken: list[float] = []
     for i in handoffs:
         (x1, y1), (x2, y2) = (pos[set_index[a]] for a in automaton.states[i].arm_sets)
         sx, sy = x1 + x2, y1 + y2
         angle = math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else math.atan2(y1, x1) + math.pi / 2
-        while any(abs(math.remainder(angle - t, 2 * math.pi)) < 0.35 for t in taken):
-            angle += 0.35
+        for _ in range(int(2 * math.pi / gap)):
+            if all(abs(math.remainder(angle - t, 2 * math.pi)) >= gap for t in taken):
+                break
+            angle += gap
         taken.append(angle)
         pos[i] = (0.5 * math.cos(angle), 0.5 * math.sin(angle))
     fig, ax = plt.subplots(figsize=(8, 8))

@@ -6,6 +6,7 @@ import json
 from math import comb
 
 from ..automaton import (
+    BUILD_LIMIT,
     Automaton,
     build_automaton,
     build_exhaustive,
@@ -30,27 +31,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fig7", metavar="FILE.png", help="reproduce Fig. 7 (reduced vs exhaustive mode counts)")
 
 
-# Beyond this many edges (about 5 s to build) the generic graphs are counted with
-# the closed forms, which agree with the built graphs (test/cli/test_automaton.py)
-BUILD_LIMIT = 500_000
 MAX_ARMS = 64
+PLOT_LIMIT = 10_000  # edges: a drawing beyond it is a solid disc (and takes minutes)
 
 
 def _closed_form(args: argparse.Namespace) -> dict | None:
-    """The counts of the generic graph ``--arms N`` asks for, when it is too large to build."""
-    if args.params or args.arms is None:
+    """The counts of the complete-SIG graph asked for (``--arms N``, or ``--full``), when it
+    is too large to build.  (A cell file's own SIGs are bounded when it is read.)"""
+    if args.params:
+        if not args.full:
+            return None
+        arms = load_cell(args.params).arms
+    elif args.arms is None:
         return None
-    if not args.full and (args.k is None or not 1 <= args.k <= args.arms):
+    else:
+        arms = generic_arms(args.arms)
+    if not args.full and (args.k is None or not 1 <= args.k <= len(arms)):
         return None
-    h = 2 ** args.arms - 1 if args.full else comb(args.arms, args.k)
+    h = 2 ** len(arms) - 1 if args.full else comb(len(arms), args.k)
     counts = closed_form_counts(h)
     if counts["total_edges"] <= BUILD_LIMIT:
         return None
     if args.plot:
         raise ParameterError("--plot", args.plot,
-                             f"G_MAM for --arms {args.arms} has {counts['total_edges']:,} "
+                             f"G_MAM over {len(arms)} arms has {counts['total_edges']:,} "
                              f"edges, too many to build and draw (at most {BUILD_LIMIT:,})")
-    return {"arms": list(generic_arms(args.arms)), "k": 0 if args.full else args.k, **counts}
+    return {"arms": list(arms), "k": 0 if args.full else args.k, **counts}
 
 
 def _automaton(args: argparse.Namespace) -> Automaton:
@@ -98,6 +104,9 @@ def run(args: argparse.Namespace) -> int:
     closed = _closed_form(args)
     automaton = None if closed else _automaton(args)
     summary = closed or automaton.summary()
+    if args.plot and summary["total_edges"] > PLOT_LIMIT:
+        raise ParameterError("--plot", args.plot, f"this G_MAM has {summary['total_edges']:,} edges, "
+                                                  f"too many to draw legibly (at most {PLOT_LIMIT:,})")
     exhaustive = bool(args.full) if closed else automaton.exhaustive
     if args.json:
         if exhaustive:

@@ -44,7 +44,16 @@ def test_plot_and_fig7(tmp_path, capsys):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_plot_with_more_handoffs_than_fit_a_turn_apart_is_drawn(tmp_path):
+    """105 handoffs on the inner circle (6 arms, k = 2): placing them used to loop forever."""
+    plot = tmp_path / "g.png"
+    subprocess.run([sys.executable, "-m", "gmam_planner.cli", "automaton", "--arms", "6", "--k", "2", "--plot",
+                    str(plot)], check=True, capture_output=True, timeout=120)
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 @pytest.mark.parametrize("argv,fragment", [
+    (["--arms", "7", "--k", "3", "--plot", "big.png"], "22,680 edges, too many to draw legibly"),
     (["--arms", "3", "--k", "5"], "--k"),
     (["--arms", "0", "--k", "1"], "--arms"),
     (["--arms", "65", "--k", "1"], "--arms"),
@@ -77,13 +86,20 @@ def test_a_graph_too_large_to_build_is_counted_in_closed_form(capsys):
     assert "closed-form counts" in capsys.readouterr().out
 
 
+def test_the_exhaustive_graph_of_a_large_cell_is_counted_in_closed_form(tmp_path, capsys):
+    from gmam_planner.automaton import closed_form_counts
+    path = write_params(tmp_path, "arms: [" + ", ".join(f"a{i}" for i in range(20)) + ']\nk: 1\nsig_s: [""]')
+    out = run_json(capsys, "--params", str(path), "--full")
+    assert out["closed_form"] is True and out["arms"][:2] == ["a0", "a1"]
+    assert out["total_edges"] == closed_form_counts(2 ** 20 - 1)["total_edges"]
+
+
 @pytest.mark.slow
 def test_the_largest_graphs_still_built_agree_with_the_closed_form(capsys):
     """Just under the build limit the command builds the graph; its counts are the closed form's."""
     from math import comb
 
-    from gmam_planner.automaton import closed_form_counts
-    from gmam_planner.cli.automaton import BUILD_LIMIT
+    from gmam_planner.automaton import BUILD_LIMIT, closed_form_counts
     built = run_json(capsys, "--arms", "12", "--k", "2")  # 148,137 edges
     assert "closed_form" not in built and built["total_edges"] <= BUILD_LIMIT
     assert built["edges"] == closed_form_counts(comb(12, 2))["edges"]
