@@ -44,8 +44,11 @@ def verify_bag(path: str | Path) -> None:
     try:
         info = _yaml((path / "metadata.yaml").read_text())
         info = info.get("rosbag2_bagfile_information") if isinstance(info, dict) else None
-        if not isinstance(info, dict) or info.get("storage_identifier") != "mcap":
-            return  # no rosbag2 metadata, or not MCAP: the reader refuses or reads it
+        if not isinstance(info, dict):  # (the reader would say only what Python met in it)
+            raise BagError(f"{path}: damaged or unreadable bag (metadata.yaml has no "
+                           "'rosbag2_bagfile_information' map)")
+        if info.get("storage_identifier") != "mcap":
+            return  # not MCAP: the reader refuses or reads it
         for name in info.get("relative_file_paths") or []:
             problem = _mcap_problem(path / str(name), info)
             if problem:

@@ -15,6 +15,7 @@ from typing import Any, Container, Iterator
 import numpy as np
 
 from ..cell.geometry import Pose
+from ..cell.params import yaml_problem
 from ..trajectory.plan import (
     ModeTransition,
     Plan,
@@ -50,7 +51,7 @@ DAMAGE_ERRORS = (OverflowError, MemoryError, UnicodeDecodeError, KeyError, Index
 
 def damaged(path: Path, exc: BaseException) -> BagError:
     """The error for a bag that cannot be read: which bag, and what the reader met."""
-    return BagError(f"{path}: damaged or unreadable bag ({type(exc).__name__}: {exc})")
+    return BagError(f"{path}: damaged or unreadable bag ({type(exc).__name__}: {yaml_problem(exc)})")
 
 
 def _pose_of(msg) -> Pose:
@@ -87,7 +88,7 @@ def read_messages(path: Path, topics: Container[str] | None = None) -> Iterator[
             for conn, ns, raw in reader.messages(connections=conns):
                 yield conn.topic, ns, conn.msgtype, reader.deserialize(raw, conn.msgtype)
     except (AnyReaderError, ReaderError) as exc:  # missing or damaged files: say which bag
-        raise BagError(f"{path}: {exc}") from exc
+        raise damaged(path, exc) from exc
     except DAMAGE_ERRORS as exc:
         raise damaged(path, exc) from exc
 

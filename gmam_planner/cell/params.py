@@ -87,14 +87,16 @@ _CellLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _con
 _SECTIONS = ("/**", "**")
 
 
-def yaml_problem(exc: yaml.YAMLError) -> str:
-    """PyYAML's error in one line: what was found where (line, column: 1-based), after what it
-    was doing (its own text quotes the offending lines under a caret, over several lines)."""
-    if not isinstance(exc, yaml.MarkedYAMLError):
+def yaml_problem(exc: BaseException) -> str:
+    """A YAML error in one line: what was found where (line, column: 1-based), after what it
+    was doing (PyYAML's and ruamel's own text quote the offending lines under a caret, over
+    several lines).  Any other error: its text on one line."""
+    marks = ((getattr(exc, "context", None), getattr(exc, "context_mark", None)),
+             (getattr(exc, "problem", None), getattr(exc, "problem_mark", None)))
+    if not any(text for text, _ in marks):
         return " ".join(str(exc).split())
     return ": ".join(f"{text} (line {mark.line + 1}, column {mark.column + 1})" if mark else text
-                     for text, mark in ((exc.context, exc.context_mark), (exc.problem, exc.problem_mark))
-                     if text)
+                     for text, mark in marks if text)
 
 
 def load_params_file(path: str | Path) -> Params:

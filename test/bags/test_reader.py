@@ -44,3 +44,20 @@ def test_holding_labels_that_do_not_read_are_a_bag_error(tmp_path, holding, frag
     meta.write_text(yaml.safe_dump(doc))
     with pytest.raises(bags.BagError, match=fragment):
         bags.read_plan_bag(path)
+
+
+@pytest.mark.parametrize("metadata,reason", [
+    ("foo: [\n", "damaged or unreadable bag (ParserError: while parsing a flow node (line 2, column 1): "
+                 "expected the node content, but found '<stream end>' (line 2, column 1))"),
+    ("", "damaged or unreadable bag (metadata.yaml has no 'rosbag2_bagfile_information' map)"),
+    ("- 1\n", "damaged or unreadable bag (metadata.yaml has no 'rosbag2_bagfile_information' map)"),
+])
+def test_metadata_that_does_not_read_is_one_line_naming_the_bag(tmp_path, metadata, reason):
+    """Not a YAML parser's report over several lines, nor what Python met inside the reader."""
+    import shutil
+    path = tmp_path / "plan"
+    shutil.copytree(OLD_BAG, path)
+    (path / "metadata.yaml").write_text(metadata)
+    with pytest.raises(bags.BagError) as info:
+        bags.read_plan_bag(path)
+    assert str(info.value) == f"{path}: {reason}"

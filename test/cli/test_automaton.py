@@ -47,8 +47,8 @@ def test_plot_and_fig7(tmp_path, capsys):
 def test_a_plot_with_more_handoffs_than_fit_a_turn_apart_is_drawn(tmp_path):
     """105 handoffs on the inner circle (6 arms, k = 2): placing them used to loop forever."""
     plot = tmp_path / "g.png"
-    subprocess.run([sys.executable, "-m", "gmam_planner.cli", "automaton", "--arms", "6", "--k", "2", "--plot",
-                    str(plot)], check=True, capture_output=True, timeout=120)
+    subprocess.run([sys.executable, "-m", "gmam_planner.cli", "automaton", "--arms", "6", "--k", "2",
+                    "--plot", str(plot)], check=True, capture_output=True, timeout=120)
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
