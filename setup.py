@@ -22,7 +22,7 @@ setup(
     maintainer_email="gmam@example.com",
     description="Prehensile multi-arm manipulation planning service (G_MAM, Dobson & Bekris 2015).",
     license="BSD-3-Clause",
-    python_requires=">=3.10",
+    python_requires=">=3.11",
     entry_points={
         "console_scripts": [
             "gmam = gmam_planner.cli.main:main",

@@ -20,7 +20,7 @@
 #
 # Units: metres, radians, kilograms.  Boxes: size = full extents [x, y, z], position = centre.
 # Robot base = pose of the URDF `base` link [x, y, z, yaw]; z = 0.93 puts the pedestal's foot
-# on the floor (z = 0).  README.md documents every parameter.
+# on the floor (z = 0).  docs/cell-parameters.md documents every parameter.
 /**:
   ros__parameters:
     cell:
@@ -83,6 +83,7 @@
       # gripper_time: 0.5
       # max_acceleration: 1.5
       # velocity_scaling: 0.5
+      # overlap_motions: true  # only where all arms run on one time base
     # collision:
     #   clearance: 0.01
     #   arm_clearance: 0.01

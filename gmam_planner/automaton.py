@@ -27,6 +27,7 @@ from typing import Iterable, Sequence
 import networkx as nx
 
 from .cell.model import ArmSet, SigEdge, format_arm_set
+from .cell.params import ParameterError
 
 STABLE, HANDOFF = "stable", "handoff"
 EDGE_TYPES = ("regrasp", "transfer", "move", "handoff_transfer", "handoff_handoff", "handoff_regrasp")
@@ -148,7 +149,7 @@ def _build(arms: tuple[str, ...], k: int, sets: list[ArmSet], sig_s: Iterable[Si
     for i, s in enumerate(sets):
         edges.append(Edge(i, i, "regrasp", ()))
         edges.append(Edge(i, i, "transfer", s))
-    all_pairs = list(combinations(sets, 2))
+    all_pairs = list(combinations(sets, 2)) if sig_s is None or sig_h is None else []  # (listed: not needed)
     s_pairs = all_pairs if sig_s is None else list(sig_s)
     h_pairs = all_pairs if sig_h is None else list(sig_h)
     # Lines 5-7: move edges per SIG_s edge.
@@ -181,6 +182,7 @@ def build_automaton(arms: Sequence[str], k: int, sig_s: Iterable[SigEdge] | None
     arms = tuple(arms)
     if not 1 <= k <= len(arms):
         raise ValueError(f"k must be in [1, {len(arms)}], got {k}")
+    _check_complete_sigs(len(arms), k, sig_s, sig_h)
     return _build(arms, k, list(combinations(arms, k)), sig_s, sig_h, exhaustive=False)
 
 
@@ -209,6 +211,22 @@ def closed_form_counts(h: int) -> dict:
         "handoff_regrasp": 2 * pairs,
     }
     return {"stable_states": h, "handoff_states": pairs, "edges": edges, "total_edges": sum(edges.values())}
+
+
+def _check_complete_sigs(n: int, k: int, sig_s: Iterable[SigEdge] | None,
+                         sig_h: Iterable[SigEdge] | None) -> None:
+    """A SIG not given is complete: refuse, naming it, a graph over every pair of arm sets too
+    large to build (a cell file of 20 arms with k = 10 ran graph_node out of memory)."""
+    missing = [name for name, sig in (("sig_s", sig_s), ("sig_h", sig_h)) if sig is None]
+    if not missing:
+        return
+    sets = comb(n, k)
+    edges = closed_form_counts(sets)["total_edges"]
+    if edges > BUILD_LIMIT:
+        raise ParameterError(missing[0], None,
+                             f"not given, so complete: over the C({n}, {k}) = {sets:,} arm sets G_MAM would "
+                             f"have up to {edges:,} edges, more than {BUILD_LIMIT:,}; list the edges the "
+                             "cell's geometry realises")
 
 
 def mode_count(summary: dict, paper_convention: bool = True) -> tuple[int, int]:

@@ -83,24 +83,6 @@ def parse_sig(params: Params, name: str, arms: tuple[str, ...], k: int) -> tuple
     return tuple(edges)
 
 
-def _check_complete_sigs(arms: tuple[str, ...], k: int, sig_s: tuple | None, sig_h: tuple | None) -> None:
-    """A SIG not given is complete: refuse it where G_MAM over every pair of arm sets is too
-    large to build (graph_node and the planner would run out of memory)."""
-    missing = [name for name, sig in (("sig_s", sig_s), ("sig_h", sig_h)) if sig is None]
-    if not missing:
-        return
-    from math import comb
-
-    from ..automaton import BUILD_LIMIT, closed_form_counts
-    sets = comb(len(arms), k)
-    edges = closed_form_counts(sets)["total_edges"]
-    if edges > BUILD_LIMIT:
-        raise ParameterError(missing[0], None,
-                             f"not given, so complete: over the C({len(arms)}, {k}) = {sets:,} arm sets "
-                             f"G_MAM would have up to {edges:,} edges, more than {BUILD_LIMIT:,}; list the "
-                             "edges the cell's geometry realises")
-
-
 def parse_arms(params: Params) -> tuple[tuple[str, ...], int]:
     arms = get_str_list(params, "arms")
     if not arms:
@@ -306,7 +288,6 @@ def cell_from_params(params: Params, require_geometry: bool = False) -> Cell:
     arms, k = parse_arms(params)
     sig_s = parse_sig(params, "sig_s", arms, k)
     sig_h = parse_sig(params, "sig_h", arms, k)
-    _check_complete_sigs(arms, k, sig_s, sig_h)
     name = get_str(params, "cell.name", default="cell")
     robots = _parse_robots(params)
     if require_geometry and not robots:

@@ -109,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
                                                   f"too many to draw legibly (at most {PLOT_LIMIT:,})")
     exhaustive = bool(args.full) if closed else automaton.exhaustive
     if args.json:
+        summary["paper_edges"] = mode_count(summary)[1]  # every type but handoff_regrasp
         if exhaustive:
             # k does not restrict the exhaustive graph; report the cell's (or --k) for reference.
             summary["k"] = load_cell(args.params).k if args.params else args.k

@@ -16,18 +16,6 @@ def test_missing_sigs_mean_complete_graph(tmp_path):
     assert cell.sig_s is None and cell.sig_h is None
 
 
-def test_complete_sigs_too_large_to_build_are_refused_naming_the_sig(tmp_path):
-    """20 arms in sets of 10 with no SIGs given: 184,756 arm sets and about 3e15 edges, which
-    graph_node would run out of memory building; the same arms with their SIGs listed read."""
-    arms = "arms: [" + ", ".join(f"a{i}" for i in range(20)) + "]\nk: 10\n"
-    err = error_of(tmp_path, arms)
-    assert err.name == "sig_s" and "C(20, 10) = 184,756 arm sets" in str(err)
-    assert "list the edges the cell's geometry realises" in str(err)
-    sets = ["+".join(f"a{i}" for i in range(j, j + 10)) for j in (0, 10)]
-    cell = load_cell(write_params(tmp_path, arms + f'sig_s: ["{sets[0]}:{sets[1]}"]\nsig_h: [""]'))
-    assert len(cell.sig_s) == 1
-
-
 def test_empty_marker_means_no_edge(tmp_path):
     cell = load_cell(write_params(tmp_path, BASE + 'sig_s: [""]\nsig_h: ["a:b"]'))
     assert cell.sig_s == () and cell.sig_h == ((("a",), ("b",)),)

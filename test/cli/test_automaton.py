@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from math import comb
 
 import pytest
 
@@ -19,8 +20,8 @@ def run_json(capsys, *argv) -> dict:
 def test_generic_n_k_json(capsys):
     out = run_json(capsys, "--arms", "6", "--k", "1")
     assert out["stable_states"] == 6 and out["handoff_states"] == 15
-    assert out["total_edges"] - out["edges"]["handoff_regrasp"] == 117
-    assert set(out) == {"arms", "k", "stable_states", "handoff_states", "edges", "total_edges"}
+    assert out["total_edges"] - out["edges"]["handoff_regrasp"] == out["paper_edges"] == 117
+    assert set(out) == {"arms", "k", "stable_states", "handoff_states", "edges", "total_edges", "paper_edges"}
 
 
 def test_cell_json_and_full(capsys):
@@ -84,6 +85,20 @@ def test_a_graph_too_large_to_build_is_counted_in_closed_form(capsys):
                                 "total_edges")} == closed_form_counts(comb(30, 3))
     assert main(["automaton", "--arms", "30", "--k", "3"]) == 0
     assert "closed-form counts" in capsys.readouterr().out
+
+
+def test_complete_sigs_too_large_to_build_are_refused_naming_the_sig(tmp_path, capsys):
+    """20 arms in sets of 10 and no SIGs given: 184,756 arm sets, about 3e15 edges, which ran
+    graph_node out of memory; the same arms with their SIGs listed build at once."""
+    arms = "arms: [" + ", ".join(f"a{i}" for i in range(20)) + "]\nk: 10\n"
+    assert main(["automaton", "--params", str(write_params(tmp_path, arms)), "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "parameter 'sig_s' = None: not given, so complete: over the C(20, 10) = 184,756 arm sets" in err
+    assert "list the edges the cell's geometry realises" in err and "Traceback" not in err
+    sets = ["+".join(f"a{i}" for i in range(j, j + 10)) for j in (0, 10)]
+    listed = write_params(tmp_path, arms + f'sig_s: ["{sets[0]}:{sets[1]}"]\nsig_h: [""]', name="listed.yaml")
+    out = run_json(capsys, "--params", str(listed))
+    assert out["stable_states"] == comb(20, 10) and out["edges"]["move"] == 1
 
 
 def test_the_exhaustive_graph_of_a_large_cell_is_counted_in_closed_form(tmp_path, capsys):

@@ -23,7 +23,8 @@ def test_the_readme_library_example_plans_and_records(tmp_path):
                          timeout=600)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
-    assert lines[0].startswith("SUCCESS plan found"), out.stdout
+    said = re.search(r"It prints `(SUCCESS plan found: [^`]*)`", readme).group(1)
+    assert lines[0] == said, out.stdout  # the plan the README describes
     assert [ln.split()[0] for ln in lines[1:-1]][0] == "move" and len(lines) >= 4
     bag = Path(lines[-1])
     assert bag == tmp_path / "bags" / "my_plan" and (bag / "metadata.yaml").is_file()
