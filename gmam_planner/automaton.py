@@ -178,11 +178,13 @@ def _build(arms: tuple[str, ...], k: int, sets: list[ArmSet], sig_s: Iterable[Si
 
 def build_automaton(arms: Sequence[str], k: int, sig_s: Iterable[SigEdge] | None = None,
                     sig_h: Iterable[SigEdge] | None = None) -> Automaton:
-    """Algorithm 1: GENERATE_AUTOMATON(n, k, SIG_s, SIG_h).  ``None`` SIG = complete graph."""
+    """Algorithm 1: GENERATE_AUTOMATON(n, k, SIG_s, SIG_h).  ``None`` SIG = complete graph.
+    A graph of more than BUILD_LIMIT edges is refused: ParameterError naming ``k`` or the
+    complete SIG that makes it so."""
     arms = tuple(arms)
     if not 1 <= k <= len(arms):
         raise ValueError(f"k must be in [1, {len(arms)}], got {k}")
-    _check_complete_sigs(len(arms), k, sig_s, sig_h)
+    _check_size(len(arms), k, sig_s, sig_h)
     return _build(arms, k, list(combinations(arms, k)), sig_s, sig_h, exhaustive=False)
 
 
@@ -213,20 +215,31 @@ def closed_form_counts(h: int) -> dict:
     return {"stable_states": h, "handoff_states": pairs, "edges": edges, "total_edges": sum(edges.values())}
 
 
-def _check_complete_sigs(n: int, k: int, sig_s: Iterable[SigEdge] | None,
-                         sig_h: Iterable[SigEdge] | None) -> None:
-    """A SIG not given is complete: refuse, naming it, a graph over every pair of arm sets too
-    large to build (a cell file of 20 arms with k = 10 ran graph_node out of memory)."""
-    missing = [name for name, sig in (("sig_s", sig_s), ("sig_h", sig_h)) if sig is None]
-    if not missing:
-        return
+def edge_bound(h: int, sig_s_complete: bool = True, sig_h_complete: bool = True) -> int:
+    """The edges of G_MAM over ``h`` arm sets that no listed SIG bounds: two self-edges per
+    stable state, and everything a complete (not given) SIG brings; a listed SIG adds only
+    the edges it lists.  With both complete, the closed form's total."""
+    e = closed_form_counts(h)["edges"]
+    return e["regrasp"] + e["transfer"] + (e["move"] if sig_s_complete else 0) + \
+        (e["handoff_transfer"] + e["handoff_handoff"] + e["handoff_regrasp"] if sig_h_complete else 0)
+
+
+def _check_size(n: int, k: int, sig_s: Iterable[SigEdge] | None, sig_h: Iterable[SigEdge] | None) -> None:
+    """Refuse, naming what to change, a graph too large to build (a cell file of 20 arms with
+    k = 10 and no SIGs ran graph_node out of memory): ``k`` when the arm sets alone are too
+    many, else the complete (not given) SIG that makes it so."""
     sets = comb(n, k)
-    edges = closed_form_counts(sets)["total_edges"]
-    if edges > BUILD_LIMIT:
-        raise ParameterError(missing[0], None,
-                             f"not given, so complete: over the C({n}, {k}) = {sets:,} arm sets G_MAM would "
-                             f"have up to {edges:,} edges, more than {BUILD_LIMIT:,}; list the edges the "
-                             "cell's geometry realises")
+    if edge_bound(sets, False, False) > BUILD_LIMIT:
+        raise ParameterError("k", k, f"C({n}, {k}) = {sets:,} arm sets: G_MAM would have more than "
+                                     f"{BUILD_LIMIT:,} edges")
+    edges = edge_bound(sets, sig_s is None, sig_h is None)
+    if edges <= BUILD_LIMIT:
+        return
+    name = "sig_h" if sig_h is None and edge_bound(sets, False, True) > BUILD_LIMIT or sig_s is not None \
+        else "sig_s"
+    raise ParameterError(name, None, f"not given, so complete: over the C({n}, {k}) = {sets:,} arm "
+                                     f"sets G_MAM would have up to {edges:,} edges, more than "
+                                     f"{BUILD_LIMIT:,}; list the edges the cell's geometry realises")
 
 
 def mode_count(summary: dict, paper_convention: bool = True) -> tuple[int, int]:

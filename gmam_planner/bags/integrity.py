@@ -45,8 +45,7 @@ def verify_bag(path: str | Path) -> None:
         info = _yaml((path / "metadata.yaml").read_text())
         info = info.get("rosbag2_bagfile_information") if isinstance(info, dict) else None
         if not isinstance(info, dict):  # (the reader would say only what Python met in it)
-            raise BagError(f"{path}: damaged or unreadable bag (metadata.yaml has no "
-                           "'rosbag2_bagfile_information' map)")
+            raise damaged(path, "metadata.yaml has no 'rosbag2_bagfile_information' map")
         if info.get("storage_identifier") != "mcap":
             return  # not MCAP: the reader refuses or reads it
         for name in info.get("relative_file_paths") or []:

@@ -49,9 +49,10 @@ DAMAGE_ERRORS = (OverflowError, MemoryError, UnicodeDecodeError, KeyError, Index
                  struct.error, EOFError, OSError)
 
 
-def damaged(path: Path, exc: BaseException) -> BagError:
-    """The error for a bag that cannot be read: which bag, and what the reader met."""
-    return BagError(f"{path}: damaged or unreadable bag ({type(exc).__name__}: {yaml_problem(exc)})")
+def damaged(path: Path, exc: BaseException | str) -> BagError:
+    """The error for a bag that cannot be read: which bag, and what the reader met (or why)."""
+    why = exc if isinstance(exc, str) else f"{type(exc).__name__}: {yaml_problem(exc)}"
+    return BagError(f"{path}: damaged or unreadable bag ({why})")
 
 
 def _pose_of(msg) -> Pose:

@@ -97,6 +97,7 @@ def validate(config: BenchConfig) -> Cell:
     if isinstance(config.jobs, bool) or not isinstance(config.jobs, int) or not 1 <= config.jobs <= MAX_JOBS:
         raise ParameterError("--jobs", config.jobs, f"must be an integer in [1, {MAX_JOBS}]")
     out = Path(config.out)
+    from ..cell.model import check_planned_k
     from ..cell.parse import load_cell
     from ..util.files import writable_dir
     try:
@@ -105,6 +106,7 @@ def validate(config: BenchConfig) -> Cell:
         if exc.name == "params":  # the file itself: unreadable, not YAML, no ros__parameters
             raise ParameterError("--params", config.params, exc.reason) from None
         raise
+    check_planned_k(cell)  # before the cache directory is made, as every row would fail
     if config.check_resolution is None:
         config.check_resolution = cell.planner.check_resolution
     if not config.via_service and config.scheduler is None:

@@ -20,6 +20,26 @@ _EDGE_STYLE = {
 }
 
 
+def _spread(angles: list[float], gap: float = 0.35, tries: int = 200) -> list[float]:
+    """``angles`` moved on (by ``gap``) until each is ``gap`` from those before it; where that
+    fails (more than 2 pi / gap of them, or no free place within ``tries`` steps), all evenly
+    spaced in the order of their own angles."""
+    taken: list[float] = []
+    for angle in angles:
+        for _ in range(tries):
+            if all(abs(math.remainder(angle - t, 2 * math.pi)) >= gap for t in taken):
+                taken.append(angle)
+                break
+            angle += gap
+        else:
+            order = sorted(range(len(angles)), key=lambda j: angles[j] % (2 * math.pi))
+            out = [0.0] * len(angles)
+            for rank, j in enumerate(order):
+                out[j] = angles[order[0]] + 2 * math.pi * rank / len(angles)
+            return out
+    return taken
+
+
 def plot_automaton(automaton: Automaton, path: str | Path) -> None:
     """Stable states on a circle, each handoff between its two stable states (like Fig. 6)."""
     stable = [i for i, s in enumerate(automaton.states) if s.kind == STABLE]
@@ -28,23 +48,15 @@ def plot_automaton(automaton: Automaton, path: str | Path) -> None:
         a = 2 * math.pi * j / max(1, len(stable)) + math.pi / 2
         pos[i] = (math.cos(a), math.sin(a))
     set_index = {automaton.states[i].arm_sets[0]: i for i in stable}
-    # Handoffs on an inner circle, ordered by the direction of their two stable states, so no
-    # two of them overlap (two opposite pairs would share the centre otherwise).
+    # Handoffs on an inner circle, each towards its two stable states, so no two of them
+    # overlap (two opposite pairs would share the centre otherwise).
     handoffs = [i for i, s in enumerate(automaton.states) if s.kind != STABLE]
-
-    # (the gap shrinks with their number, and a handoff that finds no free place within one
-    # turn takes the last it tried: more than 2 pi / 0.35 handoffs cannot all be 0.35 apart)
-    gap = min(0.35, 2 * math.pi / max(1, len(handoffs)))
-    taken: list[float] = []
+    natural = []
     for i in handoffs:
         (x1, y1), (x2, y2) = (pos[set_index[a]] for a in automaton.states[i].arm_sets)
         sx, sy = x1 + x2, y1 + y2
-        angle = math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else math.atan2(y1, x1) + math.pi / 2
-        for _ in range(int(2 * math.pi / gap)):
-            if all(abs(math.remainder(angle - t, 2 * math.pi)) >= gap for t in taken):
-                break
-            angle += gap
-        taken.append(angle)
+        natural.append(math.atan2(sy, sx) if math.hypot(sx, sy) > 1e-6 else math.atan2(y1, x1) + math.pi / 2)
+    for i, angle in zip(handoffs, _spread(natural)):
         pos[i] = (0.5 * math.cos(angle), 0.5 * math.sin(angle))
     fig, ax = plt.subplots(figsize=(8, 8))
     for e in automaton.edges:

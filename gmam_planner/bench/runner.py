@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Sequence
 
-from ..util.files import output_dir
+from ..util.files import missing_dirs, output_dir
 from ..util.files import write_bytes_atomically as atomic_write  # results.json, summary.md
 from ..util.stdio import quiet_stdout
 from .config import BenchConfig, validate
@@ -151,13 +151,13 @@ def run_bench(config: BenchConfig, write: bool = True, solver: Solver | None = N
     """
     if config.via_service and solver is None:
         raise ValueError("via_service: pass solver=gmam_planner.ros.service_bench.solve_via_service")
-    created = not Path(config.out).exists()
+    missing = missing_dirs(config.out)  # validate makes them
     cell = validate(config)
     started, t0 = time.time(), time.monotonic()
     cluster = None
     # a cell refused later (by preprocessing, say), like a bad argument, leaves no empty
     # output directory behind
-    with output_dir("--out", config.out, created) as out:
+    with output_dir("--out", config.out, missing) as out:
         if config.scheduler is not None:  # connect first: a bad address fails in seconds
             from .cluster import open_cluster
             cluster = open_cluster(config, cell)

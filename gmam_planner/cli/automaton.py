@@ -11,6 +11,7 @@ from ..automaton import (
     build_automaton,
     build_exhaustive,
     closed_form_counts,
+    edge_bound,
     generic_arms,
     mode_count,
 )
@@ -37,10 +38,11 @@ PLOT_LIMIT = 10_000  # edges: a drawing beyond it is a solid disc (and takes min
 
 def _closed_form(args: argparse.Namespace) -> dict | None:
     """The counts of the complete-SIG graph asked for (``--arms N``, or ``--full``), when it
-    is too large to build.  (A cell file's own SIGs are bounded when it is read.)"""
+    is too large to build.  (A cell's own graph is bounded by build_automaton.)"""
     if args.params:
         if not args.full:
             return None
+        _no_k_with_params(args)
         arms = load_cell(args.params).arms
     elif args.arms is None:
         return None
@@ -49,20 +51,25 @@ def _closed_form(args: argparse.Namespace) -> dict | None:
     if not args.full and (args.k is None or not 1 <= args.k <= len(arms)):
         return None
     h = 2 ** len(arms) - 1 if args.full else comb(len(arms), args.k)
-    counts = closed_form_counts(h)
-    if counts["total_edges"] <= BUILD_LIMIT:
+    if edge_bound(h) <= BUILD_LIMIT:
         return None
-    if args.plot:
-        raise ParameterError("--plot", args.plot,
-                             f"G_MAM over {len(arms)} arms has {counts['total_edges']:,} "
-                             f"edges, too many to build and draw (at most {BUILD_LIMIT:,})")
-    return {"arms": list(arms), "k": 0 if args.full else args.k, **counts}
+    return {"arms": list(arms), "k": 0 if args.full else args.k, **closed_form_counts(h)}
+
+
+def _no_k_with_params(args: argparse.Namespace) -> None:
+    if args.k is not None:
+        raise ParameterError("--k", args.k, "--k goes with --arms; the cell file sets k")
+
+
+def _too_many_to_draw(plot: str, summary: dict) -> None:
+    if summary["total_edges"] > PLOT_LIMIT:
+        raise ParameterError("--plot", plot, f"this G_MAM has {summary['total_edges']:,} edges, too many to "
+                                             f"draw legibly (at most {PLOT_LIMIT:,})")
 
 
 def _automaton(args: argparse.Namespace) -> Automaton:
     if args.params:
-        if args.k is not None:
-            raise ParameterError("--k", args.k, "--k goes with --arms; the cell file sets k")
+        _no_k_with_params(args)
         cell = load_cell(args.params)
         return build_exhaustive(cell.arms) if args.full else build_automaton(cell.arms, cell.k, cell.sig_s,
                                                                              cell.sig_h)
@@ -102,11 +109,12 @@ def run(args: argparse.Namespace) -> int:
     if args.arms is not None and not 1 <= args.arms <= MAX_ARMS:
         raise ParameterError("--arms", args.arms, f"must be in [1, {MAX_ARMS}]")
     closed = _closed_form(args)
+    if args.plot and closed:
+        _too_many_to_draw(args.plot, closed)
     automaton = None if closed else _automaton(args)
     summary = closed or automaton.summary()
-    if args.plot and summary["total_edges"] > PLOT_LIMIT:
-        raise ParameterError("--plot", args.plot, f"this G_MAM has {summary['total_edges']:,} edges, "
-                                                  f"too many to draw legibly (at most {PLOT_LIMIT:,})")
+    if args.plot:
+        _too_many_to_draw(args.plot, summary)
     exhaustive = bool(args.full) if closed else automaton.exhaustive
     if args.json:
         summary["paper_edges"] = mode_count(summary)[1]  # every type but handoff_regrasp

@@ -42,22 +42,32 @@ def writable_dir(name: str, path: str | os.PathLike[str]) -> Path:
     return directory
 
 
+def missing_dirs(path: str | os.PathLike[str]) -> list[Path]:
+    """``path`` and those of its parents that do not exist yet, ``path`` first."""
+    out = []
+    for d in (Path(path), *Path(path).parents):
+        if d.exists():
+            break
+        out.append(d)
+    return out
+
+
 @contextlib.contextmanager
-def output_dir(name: str, path: str | os.PathLike[str], created: bool | None = None) -> Iterator[Path]:
-    """:func:`writable_dir` for the work that fills it: a directory that did not exist before
-    is removed again when the work fails before writing anything there, so a cell refused
-    after the arguments were checked leaves no empty output directory behind.  ``created``:
-    whether the caller's run made the directory (when an argument check already probed it);
-    None: whether it is missing now."""
-    if created is None:
-        created = not Path(path).exists()
+def output_dir(name: str, path: str | os.PathLike[str], missing: list[Path] | None = None) -> Iterator[Path]:
+    """:func:`writable_dir` for the work that fills it: the directories it makes are removed
+    again when the work fails before writing anything there, so a cell refused after the
+    arguments were checked leaves no empty output directory behind.  ``missing``: what
+    :func:`missing_dirs` said before an argument check made them (default: now)."""
+    made = missing_dirs(path) if missing is None else missing
     directory = writable_dir(name, path)
     try:
         yield directory
     except BaseException:
-        if created:
-            with contextlib.suppress(OSError):  # not empty: what was written stays
-                directory.rmdir()
+        for d in made:
+            try:
+                d.rmdir()
+            except OSError:  # not empty: what was written stays, and what holds it
+                break
         raise
 
 
@@ -110,10 +120,11 @@ def replace_atomically(path: str | os.PathLike[str], write: Callable[[Path], Non
                                dir=path.parent)
     os.close(fd)
     try:
-        # mkstemp makes the file private (0600); the result gets the mode a plain open()
-        # would give it: the file's own where it exists, else 0666 less the umask
-        os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode) if path.exists() else _new_file_mode())
         write(Path(tmp))
+        # mkstemp makes the file private (0600); the result gets the mode a plain open()
+        # would give it: the file's own where it exists (after the write: it may be
+        # read-only), else 0666 less the umask
+        os.chmod(tmp, stat.S_IMODE(os.stat(path).st_mode) if path.exists() else _new_file_mode())
         fsync_file(tmp)
         os.replace(tmp, path)
     except BaseException:
@@ -141,5 +152,5 @@ def write_bytes_atomically(path: str | os.PathLike[str], data: bytes | str,
     return replace_atomically(path, lambda tmp: tmp.write_bytes(payload), suffix=suffix)
 
 
-__all__ = ["fsync_dir", "fsync_file", "output_dir", "replace_atomically", "writable_dir", "writable_file",
-           "write_bytes_atomically"]
+__all__ = ["fsync_dir", "fsync_file", "missing_dirs", "output_dir", "replace_atomically", "writable_dir",
+           "writable_file", "write_bytes_atomically"]

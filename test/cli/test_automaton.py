@@ -53,6 +53,21 @@ def test_a_plot_with_more_handoffs_than_fit_a_turn_apart_is_drawn(tmp_path):
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.parametrize("count", [1, 5, 15, 17, 18, 105])
+def test_no_two_handoffs_on_the_plot_overlap(count):
+    """0.35 rad apart where that many fit, else evenly spaced (2 pi / count apart)."""
+    import math
+
+    import numpy as np
+
+    from gmam_planner.bench.plots import _spread
+    natural = list(np.random.default_rng(count).uniform(-math.pi, math.pi, count))
+    natural[1:3] = natural[0:2] if count > 3 else natural[1:3]  # two pairs with the same direction
+    placed = _spread(natural)
+    gaps = [abs(math.remainder(a - b, 2 * math.pi)) for i, a in enumerate(placed) for b in placed[:i]]
+    assert len(placed) == count and min(gaps, default=1.0) >= min(0.35, 2 * math.pi / count) - 1e-9
+
+
 @pytest.mark.parametrize("argv,fragment", [
     (["--arms", "7", "--k", "3", "--plot", "big.png"], "22,680 edges, too many to draw legibly"),
     (["--arms", "3", "--k", "5"], "--k"),
@@ -93,12 +108,27 @@ def test_complete_sigs_too_large_to_build_are_refused_naming_the_sig(tmp_path, c
     arms = "arms: [" + ", ".join(f"a{i}" for i in range(20)) + "]\nk: 10\n"
     assert main(["automaton", "--params", str(write_params(tmp_path, arms)), "--json"]) == 2
     err = capsys.readouterr().err
-    assert "parameter 'sig_s' = None: not given, so complete: over the C(20, 10) = 184,756 arm sets" in err
+    assert "parameter 'sig_h' = None: not given, so complete: over the C(20, 10) = 184,756 arm sets" in err
     assert "list the edges the cell's geometry realises" in err and "Traceback" not in err
     sets = ["+".join(f"a{i}" for i in range(j, j + 10)) for j in (0, 10)]
     listed = write_params(tmp_path, arms + f'sig_s: ["{sets[0]}:{sets[1]}"]\nsig_h: [""]', name="listed.yaml")
     out = run_json(capsys, "--params", str(listed))
     assert out["stable_states"] == comb(20, 10) and out["edges"]["move"] == 1
+
+
+def test_only_what_a_missing_sig_brings_counts_against_the_limit(tmp_path, capsys):
+    """12 arms, k = 3, no handoffs, complete SIG_s: 220 arm sets and 24,530 edges build; the
+    same arms with complete SIG_h (about 5 million edges) are refused naming sig_h; 30 arms in
+    sets of 15 are refused naming k even with both SIGs listed (155 million stable states)."""
+    arms = "arms: [" + ", ".join(f"a{i}" for i in range(12)) + "]\nk: 3\n"
+    out = run_json(capsys, "--params", str(write_params(tmp_path, arms + 'sig_h: [""]', name="s.yaml")))
+    assert out["total_edges"] == 2 * 220 + comb(220, 2) == 24_530
+    complete_h = write_params(tmp_path, arms + 'sig_s: [""]', name="h.yaml")
+    assert main(["automaton", "--params", str(complete_h)]) == 2
+    assert "parameter 'sig_h' = None: not given, so complete" in capsys.readouterr().err
+    many = "arms: [" + ", ".join(f"a{i}" for i in range(30)) + ']\nk: 15\nsig_s: [""]\nsig_h: [""]'
+    assert main(["automaton", "--params", str(write_params(tmp_path, many, name="k.yaml"))]) == 2
+    assert "parameter 'k' = 15: C(30, 15) = 155,117,520 arm sets" in capsys.readouterr().err
 
 
 def test_the_exhaustive_graph_of_a_large_cell_is_counted_in_closed_form(tmp_path, capsys):
@@ -107,6 +137,8 @@ def test_the_exhaustive_graph_of_a_large_cell_is_counted_in_closed_form(tmp_path
     out = run_json(capsys, "--params", str(path), "--full")
     assert out["closed_form"] is True and out["arms"][:2] == ["a0", "a1"]
     assert out["total_edges"] == closed_form_counts(2 ** 20 - 1)["total_edges"]
+    assert main(["automaton", "--params", str(path), "--full", "--k", "3"]) == 2  # as for a small cell
+    assert "parameter '--k' = 3: --k goes with --arms" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -114,7 +114,7 @@ def test_a_cell_with_k_above_one_is_refused_naming_k_before_any_work(command, tm
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "parameter 'k' = 2: only k = 1 is planned" in err[0], err
-    assert not (tmp_path / "out").exists()
+    assert not (tmp_path / "out").exists() and not (tmp_path / "cache").exists()
 
 
 def _children(pid: int) -> list[int]:

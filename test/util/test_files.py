@@ -73,13 +73,13 @@ def test_a_written_file_gets_the_mode_open_would_give_it(tmp_path):
 
 
 def test_an_output_dir_made_for_work_that_fails_is_removed(tmp_path):
-    """A directory output_dir created goes again when the work fails with it empty; one that
+    """The directories output_dir made go again when the work fails with them empty; one that
     existed, or holds what the work wrote, stays."""
     from gmam_planner.util.files import output_dir
     with pytest.raises(RuntimeError):
         with output_dir("--out", tmp_path / "made" / "out"):
             raise RuntimeError("cell refused")
-    assert not (tmp_path / "made" / "out").exists()
+    assert not (tmp_path / "made").exists()  # and the parent it made for it
     (tmp_path / "kept").mkdir()
     with pytest.raises(RuntimeError):
         with output_dir("--out", tmp_path / "kept"):
@@ -93,3 +93,18 @@ def test_an_output_dir_made_for_work_that_fails_is_removed(tmp_path):
     with output_dir("--out", tmp_path / "fine") as out:
         pass
     assert out.is_dir()
+
+
+def test_a_read_only_file_is_replaced_and_stays_read_only(tmp_path):
+    """Its mode goes on the new file after the write: while writing, the temporary file is
+    the writer's to write (for a user other than root, a 0444 one could not be opened)."""
+    from gmam_planner.util.files import replace_atomically
+    target = tmp_path / "results.json"
+    target.write_text("{}")
+    target.chmod(0o444)
+
+    def write(tmp):
+        assert tmp.stat().st_mode & 0o200, oct(tmp.stat().st_mode)
+        tmp.write_text('{"rows": []}')
+    replace_atomically(target, write)
+    assert target.read_text() == '{"rows": []}' and target.stat().st_mode & 0o777 == 0o444
