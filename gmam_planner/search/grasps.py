@@ -169,21 +169,24 @@ class GraspSolver:
         else:
             out = self.family_ik(arm, pose_key, None)
             if not out and pose_key in (START_POSE, GOAL_POSE) and self.query_ik_restarts > self.ik_restarts:
-                # nothing at the query's pose: try again with four times the cell's restart
-                # count before calling it unreachable (random seeds rarely converge at the
-                # edge of the workspace: at seed-3 query 4 of shelves, 8 restarts find the
-                # left arm's grasps about half of the time)
-                saved = self.ik_restarts
-                self.ik_restarts = 4 * self.query_ik_restarts
-                try:
-                    for g in self.ctx.grasp_pose:
-                        if self._ik_query.get((arm, pose_key, g), 0) is None:
-                            del self._ik_query[(arm, pose_key, g)]
-                    out = self.family_ik(arm, pose_key, None)
-                finally:
-                    self.ik_restarts = saved
+                out = self._retry_unreached(arm, pose_key)
         cache[key] = out
         return out
+
+    def _retry_unreached(self, arm: str, pose_key: PoseKey) -> list[tuple[int, np.ndarray]]:
+        """The grasp family at a query pose where ``arm`` found none, again with four times
+        the cell's restart count, before it is called unreachable: random seeds rarely
+        converge at the edge of the workspace (at seed-3 query 4 of shelves, 8 restarts find
+        the left arm's grasps about half of the time)."""
+        saved = self.ik_restarts
+        self.ik_restarts = 4 * self.query_ik_restarts
+        try:
+            for g in self.ctx.grasp_pose:
+                if self._ik_query.get((arm, pose_key, g), 0) is None:
+                    del self._ik_query[(arm, pose_key, g)]
+            return self.family_ik(arm, pose_key, None)
+        finally:
+            self.ik_restarts = saved
 
     def family_ik(self, arm: str, pose_key: PoseKey, others: GraspOption | None,
                   exclude: Collection[int] = frozenset(),
