@@ -29,6 +29,9 @@ MIN_ACCELERATION = 0.01  # rad/s^2, planner.max_acceleration
 # s, planner.timeout and a request's timeout: the node plans one query at a time, so one
 # without a limit (a sampling method never exhausts an unsolvable query) holds every caller
 MAX_TIMEOUT = 3600.0
+# m, planner.goal_tolerance and a request's: more than an object's size away is not "at the
+# goal" (a tolerance of metres answered a resting object "already at the goal", on its shelf)
+MAX_GOAL_TOLERANCE = 0.25
 MAX_CLEARANCE = 0.1  # m, collision.clearance: more would leave no room in a shelf
 MAX_ARM_CLEARANCE = 0.05  # m, collision.arm_clearance: more would leave no room for a handoff
 # rad per joint, planner.check_resolution: the step every returned plan is collision-checked at

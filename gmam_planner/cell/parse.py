@@ -12,6 +12,7 @@ from .model import (
     CHECK_RESOLUTION_RANGE,
     MAX_ARM_CLEARANCE,
     MAX_CLEARANCE,
+    MAX_GOAL_TOLERANCE,
     MAX_GRIPPER_TIME,
     MAX_JOBS,
     MAX_TIMEOUT,
@@ -208,7 +209,8 @@ def _parse_planner(params: Params) -> PlannerParams:
     d = PlannerParams()
     return PlannerParams(
         timeout=get_float(params, "planner.timeout", d.timeout, lo=0.0, lo_open=True, hi=MAX_TIMEOUT),
-        goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True),
+        goal_tolerance=get_float(params, "planner.goal_tolerance", d.goal_tolerance, lo=0.0, lo_open=True,
+                                 hi=MAX_GOAL_TOLERANCE),
         bag_dir=get_dir(params, "planner.bag_dir", d.bag_dir),
         warm_up=get_bool(params, "planner.warm_up", d.warm_up),
         velocity_scaling=get_float(params, "planner.velocity_scaling", d.velocity_scaling,

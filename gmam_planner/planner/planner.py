@@ -34,6 +34,7 @@ from ..motion.rrt_connect import RRTConnectPlanner
 from ..preprocessing.artifacts import Artifacts
 from ..preprocessing.cache import cache_key, cache_root
 from ..search import warm_cache
+from ..search.assembly import assemble
 from ..search.context import QueryContext, SearchSettings
 from ..search.expansion import Expander
 from ..search.gmam import GmamSearch, Progress
@@ -246,10 +247,6 @@ class Planner:
         if not goal_sets:
             return PlanResult(Status.UNREACHABLE, "object_goal: no k-arm set has a collision-free grasp "
                                                   "(IK over the grasp family) at the goal pose")
-        if not holder and req.start.distance(req.goal) <= req.tolerance and \
-                req.start.angle(req.goal) <= query.angle_tolerance:
-            return PlanResult(Status.SUCCESS, "the object already rests at the goal",
-                              self._empty_plan(req.start, method, req.configs))
         away = [a for a in away_from_home(req.configs, self.home) if a != holder]
         if away:
             homing = ex.find.homing(req.configs)
@@ -258,6 +255,14 @@ class Planner:
                                                       f"{', '.join(away)} home, "
                                                       "one at a time with the others standing still")
             ex.find.prelude = [homing]
+        if not holder and req.start.distance(req.goal) <= req.tolerance and \
+                req.start.angle(req.goal) <= query.angle_tolerance:
+            # every plan ends with the arms home: here that is all there is to do
+            plan = assemble(ex, (ex.start_node(), [])).plan if away else \
+                self._empty_plan(req.start, method, req.configs)
+            plan.statistics.method = method
+            plan.statistics.search_time = time.monotonic() - t_query
+            return PlanResult(Status.SUCCESS, "the object already rests at the goal", plan)
         if method == "gmam":
             search = GmamSearch(ex, AutomatonHeuristic(ex, goal_sets, start_sets),
                                 planning_time=req.planning_time,

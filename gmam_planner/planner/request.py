@@ -9,7 +9,8 @@
   configurations sampled online);
 * ``timeout``: finite and >= 0 (0 = the cell's ``planner.timeout``), at most MAX_TIMEOUT;
 * ``planning_time``: the same, 0 = the cell's ``planner.planning_time``;
-* ``goal_tolerance``: finite and >= 0 (0 = the cell's ``planner.goal_tolerance``);
+* ``goal_tolerance``: finite, >= 0 and at most MAX_GOAL_TOLERANCE (0 = the cell's
+  ``planner.goal_tolerance``);
 * ``seed``: a uint32;
 * ``start_holding``: "" or the arm holding the object now (cells with k = 1);
 * ``object_start`` / ``object_goal``: finite numbers, a unit quaternion (|1 - |q|| <= 1e-3),
@@ -37,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..cell.geometry import Pose, quat_to_matrix
-from ..cell.model import AT_HOME, MAX_TIMEOUT, STABLE_CLEARANCE
+from ..cell.model import AT_HOME, MAX_GOAL_TOLERANCE, MAX_TIMEOUT, STABLE_CLEARANCE
 from ..cell.params import ParameterError, check_seed
 from ..trajectory.plan import METHODS
 
@@ -206,7 +207,7 @@ class RequestValidator:
         planning_time = request_timeout("planning_time", getattr(req, "planning_time", 0.0),
                                         cell.planner.planning_time)
         tolerance = limit_or_default("goal_tolerance", getattr(req, "goal_tolerance", 0.0),
-                                     cell.planner.goal_tolerance)
+                                     cell.planner.goal_tolerance, hi=MAX_GOAL_TOLERANCE)
         seed = getattr(req, "seed", 0)
         try:  # as the service's uint32: others would alias a seed in range (2**64 planned as 0)
             seed = check_seed("seed", int(seed) if isinstance(seed, np.integer) else seed)

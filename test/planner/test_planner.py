@@ -161,6 +161,18 @@ def test_arms_away_from_home_are_brought_home_first(setup, gmam_result):
     np.testing.assert_array_equal(again.plan.trajectory.positions, plan.trajectory.positions)
 
 
+def test_arms_away_from_home_with_the_object_at_its_goal_just_go_home(setup):
+    """Every plan ends with the arms home: here the plan is that one stage and nothing else."""
+    cell, wc, artifacts, planner, queries = setup
+    start, _ = queries[0]
+    names, positions, q = _away(planner, wc, [-0.4, 0.2, 0.3, 0.5, 0.2, 0.1, 0.0])
+    result = planner.plan(PlanningRequest(start, start, 0.0, "gmam", TIMEOUT, 5, names, positions))
+    assert result.status == Status.SUCCESS and result.message == "the object already rests at the goal"
+    stages = [(t.kind, t.from_state, t.to_state) for t in result.plan.transitions]
+    assert stages == [("move", "start", "start")]
+    assert not check_plan(cell, wc, q, result.plan, start, start, cell.planner.goal_tolerance)
+
+
 def test_a_start_state_at_home_changes_nothing(setup, gmam_result):
     cell, wc, artifacts, planner, queries = setup
     at_home, _ = gmam_result

@@ -102,6 +102,8 @@ def test_bad_requests_name_the_field(setup):
         (PlanningRequest(start, goal, start_joint_names=[["baxter/left_s0"]], start_joint_positions=[0.0]),
          "start_state", "is not a string"),
         (PlanningRequest(start, goal, goal_tolerance=-0.1), "goal_tolerance", ">= 0"),
+        # metres of tolerance made a resting object "already at the goal" on its shelf
+        (PlanningRequest(start, goal, goal_tolerance=5.0), "goal_tolerance", "must be <= 0.25"),
         (PlanningRequest(None, goal), "object_start", "not a pose"),
     ]
     assert planner.plan(None).message == "request: expected a PlanningRequest, got NoneType"
