@@ -37,7 +37,7 @@ from gmam_msgs.msg import Automaton as AutomatonMsg
 from gmam_msgs.msg import Heuristic as HeuristicMsg
 from gmam_msgs.msg import RoadmapArray
 from gmam_msgs.srv import PlanManipulation
-from gmam_msgs_py.artifacts_conv import artifacts_from_msgs
+from gmam_msgs_py.artifacts_conv import artifacts_from_msgs, heuristic_from_msg, roadmap_from_msg
 from gmam_msgs_py.automaton_conv import automaton_from_msg
 from gmam_msgs_py.plan_conv import fill_answer, request_from_msg
 
@@ -46,6 +46,7 @@ from ..bags import write_new_plan_bag
 from ..bags.names import writable_bag_dir
 from ..cell.model import check_planned_k, expand_path
 from ..planner import Planner, PlanResult
+from ..preprocessing.artifact_check import artifact_problem
 from ..search.gmam import PROGRESS_PERIOD, Progress
 from ..status import Status
 from ..world.baxter_model import BAXTER_URDF, find_share_dir
@@ -88,6 +89,7 @@ class PlannerNode(Node):
         self._received: dict[str, object] = {}
         # topic -> why its message was ignored (another cell's file): said in NOT_READY answers
         self._rejected: dict[str, str] = {}
+        self._accepted: dict[str, object] = {}  # the messages self.planner was built from
         self._expected = build_automaton(self.cell.arms, self.cell.k, self.cell.sig_s, self.cell.sig_h)
         self.planner: Planner | None = None
         for key, (msg_type, topic) in _INPUTS.items():
@@ -139,32 +141,44 @@ class PlannerNode(Node):
         self._received[key] = msg
         if len(self._received) < len(_INPUTS):
             return
+        # each message converted on its own first, so that a malformed one is named
+        for part, convert in (("roadmaps", lambda m: [roadmap_from_msg(r) for r in m.roadmaps]),
+                              ("heuristic", heuristic_from_msg)):
+            try:
+                convert(self._received[part])
+            except _MALFORMED as exc:  # a message from some other publisher: never fatal
+                self._reject(part, f"inconsistent preprocessing artifacts: {exc!r}")
+                return
         try:
             artifacts = artifacts_from_msgs(self._received["artifacts"], self._received["roadmaps"],
                                             self._received["heuristic"])
-        except _MALFORMED as exc:  # a message from some other publisher: never fatal
-            self._reject(ARTIFACTS_TOPIC, f"inconsistent preprocessing artifacts: {exc!r}")
+        except _MALFORMED as exc:
+            self._reject("artifacts", f"inconsistent preprocessing artifacts: {exc!r}")
             return
         if artifacts.cell_hash != self.cell.digest():
-            self._reject(ARTIFACTS_TOPIC, "the preprocessing artifacts are for a different cell file")
+            self._reject("artifacts", "the preprocessing artifacts are for a different cell file")
             return
-        self._rejected.pop(ARTIFACTS_TOPIC, None)
         try:
             automaton = automaton_from_msg(self._received["automaton"])
             difference = self._expected.difference(automaton)
         except _MALFORMED as exc:
-            self._reject(AUTOMATON_TOPIC, f"malformed G_MAM message: {exc}")
+            self._reject("automaton", f"malformed G_MAM message: {exc}")
             return
         if difference is not None:
             # graph_node runs with another cell file: every query would fail on it
-            self._reject(AUTOMATON_TOPIC, f"its G_MAM has {difference} for this cell's file")
+            self._reject("automaton", f"its G_MAM has {difference} for this cell's file")
             return
-        self._rejected.pop(AUTOMATON_TOPIC, None)
+        problem = artifact_problem(artifacts, self.cell, [st.name for st in automaton.states])
+        if problem is not None:
+            self._reject(problem[0], f"its contents do not fit this cell: {problem[1]}")
+            return
         try:
             planner = Planner(self.cell, self.workcell, automaton, artifacts)
         except _MALFORMED as exc:
-            self._reject(ARTIFACTS_TOPIC, f"cannot plan with these artifacts: {exc!r}")
+            self._reject("artifacts", f"cannot plan with these artifacts: {exc!r}")
             return
+        self._rejected.clear()
+        self._accepted = dict(self._received)
         if self.cell.planner.warm_up:
             self._warm_up(planner)
         self.planner = planner
@@ -175,7 +189,15 @@ class PlannerNode(Node):
             f"better plans searched for {self.cell.planner.planning_time:g} s (planner.planning_time); "
             f"serving {PLAN_SERVICE} (service and action)")
 
-    def _reject(self, topic: str, reason: str) -> None:
+    def _reject(self, key: str, reason: str) -> None:
+        """Log why the message on ``key``'s topic is ignored, and put back the one the planner
+        was built from (if any): the next message on another topic is judged with that, not
+        rejected again for this one."""
+        topic = _INPUTS[key][1]
+        if key in self._accepted:
+            self._received[key] = self._accepted[key]
+        else:
+            self._received.pop(key, None)
         self._rejected[topic] = reason
         keeps = "; still serving with the earlier one" if self.planner is not None else ""
         self.get_logger().error(f"ignoring {topic}: {reason} (is its node running with another cell "

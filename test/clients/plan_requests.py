@@ -3,6 +3,7 @@
 Usage: plan_requests.py QUERIES_JSON OUT_DIR.  Prints one JSON line with what it saw; a solved
 plan is saved to OUT_DIR/plan.npz for the test to check geometrically.
 """
+import copy
 import json
 import sys
 import time
@@ -192,6 +193,13 @@ def main() -> int:
     time.sleep(2.0)
     res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
     results["after_rogue"] = {"success": res.success, "message": res.message}
+    # artifacts of the right cell whose contents do not fit it: ignored, the planner kept
+    bad = copy.deepcopy(seen["/gmam/artifacts"])
+    bad.home[0].positions = [0.0, 0.0, 0.0]
+    node.create_publisher(Artifacts, "/gmam/artifacts", LATCHED).publish(bad)
+    time.sleep(2.0)
+    res = client.call_ready(make_request(start, goal, timeout=60.0, seed=3), 200.0)
+    results["after_bad_artifacts"] = {"success": res.success, "message": res.message}
     after = client.call_ready(make_request(start, goal, method="teleport"), 60.0)
     results["still_serving"] = after is not None and after.status == PlanManipulation.Response.INVALID_REQUEST
     results["latched"] = {t: getattr(m, "cell_hash", "") for t, m in seen.items()}

@@ -109,6 +109,16 @@ def test_a_malformed_automaton_message_is_ignored_and_planning_goes_on(session):
     assert all(alive.values())
 
 
+def test_artifacts_whose_contents_do_not_fit_the_cell_are_ignored_and_planning_goes_on(session):
+    """The right cell hash, a home configuration of 3 joints: built on it, every query failed
+    in pybullet; now the message is named, ignored, and the earlier planner answers."""
+    *_, alive, log = session
+    assert session[5]["after_bad_artifacts"]["success"], session[5]["after_bad_artifacts"]
+    assert "ignoring /gmam/artifacts: its contents do not fit this cell: home of left: 3 joint positions, " \
+           "expected 7" in log
+    assert all(alive.values())
+
+
 def test_concurrent_calls_all_answered_and_node_still_serves(session):
     results = session[5]
     assert results["concurrent_answered"] == 25 and results["concurrent_busy_success"]
