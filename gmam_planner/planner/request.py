@@ -167,7 +167,7 @@ def start_configurations(workcell: Workcell, arms: Sequence[str], home: dict[str
         q = np.array([joints[j] for j in range(len(all_names))])
         lo, hi = workcell.limits(arm)
         for j in np.flatnonzero((q < lo - AT_HOME) | (q > hi + AT_HOME)):
-            raise RequestError("start_state", f"{all_names[j]} = {q[j]:.4f} is outside its limits "
+            raise RequestError("start_state", f"{all_names[j]} = {q[j]:.6g} is outside its limits "
                                               f"[{lo[j]:.4f}, {hi[j]:.4f}]")
         configs[arm] = np.clip(q, lo, hi)
     return configs
@@ -251,7 +251,7 @@ class RequestValidator:
             box = self.cell.obstacle(name)
             gap = bottom - (box.top + STABLE_CLEARANCE)
             if abs(gap) > REST_HEIGHT_TOLERANCE:
-                reasons.append(f"{name}: bottom {bottom:.3f} m vs top {box.top:.3f} m")
+                reasons.append(f"{name}: bottom {bottom:.4g} m vs top {box.top:.4g} m")
                 continue
             c, s = math.cos(-box.yaw), math.sin(-box.yaw)
             local = world[:, :2] - np.asarray(box.position[:2])
