@@ -89,7 +89,7 @@ class PlannerNode(Node):
         self._received: dict[str, object] = {}
         # topic -> why its message was ignored (another cell's file): said in NOT_READY answers
         self._rejected: dict[str, str] = {}
-        self._accepted: dict[str, object] = {}  # the messages self.planner was built from
+        self._inputs_in_use: dict[str, object] = {}  # the messages self.planner was built from
         self._expected = build_automaton(self.cell.arms, self.cell.k, self.cell.sig_s, self.cell.sig_h)
         self.planner: Planner | None = None
         for key, (msg_type, topic) in _INPUTS.items():
@@ -178,7 +178,7 @@ class PlannerNode(Node):
             self._reject("artifacts", f"cannot plan with these artifacts: {exc!r}")
             return
         self._rejected.clear()
-        self._accepted = dict(self._received)
+        self._inputs_in_use = dict(self._received)
         if self.cell.planner.warm_up:
             self._warm_up(planner)
         self.planner = planner
@@ -194,8 +194,8 @@ class PlannerNode(Node):
         was built from (if any): the next message on another topic is judged with that, not
         rejected again for this one."""
         topic = _INPUTS[key][1]
-        if key in self._accepted:
-            self._received[key] = self._accepted[key]
+        if key in self._inputs_in_use:
+            self._received[key] = self._inputs_in_use[key]
         else:
             self._received.pop(key, None)
         self._rejected[topic] = reason
