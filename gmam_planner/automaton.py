@@ -235,8 +235,9 @@ def _check_size(n: int, k: int, sig_s: Iterable[SigEdge] | None, sig_h: Iterable
     edges = edge_bound(sets, sig_s is None, sig_h is None)
     if edges <= BUILD_LIMIT:
         return
-    name = "sig_h" if sig_h is None and edge_bound(sets, False, True) > BUILD_LIMIT or sig_s is not None \
-        else "sig_s"
+    # the SIG left out; of two, the one whose part alone is too large
+    sig_h_too_large = sig_h is None and edge_bound(sets, False, True) > BUILD_LIMIT
+    name = "sig_h" if sig_s is not None or sig_h_too_large else "sig_s"
     raise ParameterError(name, None, f"not given, so complete: over the C({n}, {k}) = {sets:,} arm "
                                      f"sets G_MAM would have up to {edges:,} edges, more than "
                                      f"{BUILD_LIMIT:,}; list the edges the cell's geometry realises")

@@ -109,9 +109,7 @@ def run(args: argparse.Namespace) -> int:
     if args.arms is not None and not 1 <= args.arms <= MAX_ARMS:
         raise ParameterError("--arms", args.arms, f"must be in [1, {MAX_ARMS}]")
     closed = _closed_form(args)
-    if args.plot and closed:
-        _too_many_to_draw(args.plot, closed)
-    automaton = None if closed else _automaton(args)
+    automaton = None if closed else _automaton(args)  # (a closed-form graph is not built)
     summary = closed or automaton.summary()
     if args.plot:
         _too_many_to_draw(args.plot, summary)

@@ -141,19 +141,11 @@ class PlannerNode(Node):
         self._received[key] = msg
         if len(self._received) < len(_INPUTS):
             return
-        # each message converted on its own first, so that a malformed one is named
-        for part, convert in (("roadmaps", lambda m: [roadmap_from_msg(r) for r in m.roadmaps]),
-                              ("heuristic", heuristic_from_msg)):
-            try:
-                convert(self._received[part])
-            except _MALFORMED as exc:  # a message from some other publisher: never fatal
-                self._reject(part, f"inconsistent preprocessing artifacts: {exc!r}")
-                return
         try:
             artifacts = artifacts_from_msgs(self._received["artifacts"], self._received["roadmaps"],
                                             self._received["heuristic"])
-        except _MALFORMED as exc:
-            self._reject("artifacts", f"inconsistent preprocessing artifacts: {exc!r}")
+        except _MALFORMED as exc:  # a message from some other publisher: never fatal
+            self._reject(self._malformed_part(), f"inconsistent preprocessing artifacts: {exc!r}")
             return
         if artifacts.cell_hash != self.cell.digest():
             self._reject("artifacts", "the preprocessing artifacts are for a different cell file")
@@ -188,6 +180,17 @@ class PlannerNode(Node):
             f"plans verified every {self.cell.planner.check_resolution:g} rad (planner.check_resolution), "
             f"better plans searched for {self.cell.planner.planning_time:g} s (planner.planning_time); "
             f"serving {PLAN_SERVICE} (service and action)")
+
+    def _malformed_part(self) -> str:
+        """Which of the three artifact messages does not convert (converted on its own, so the
+        log names its topic), where the three together did not."""
+        for part, convert in (("roadmaps", lambda m: [roadmap_from_msg(r) for r in m.roadmaps]),
+                              ("heuristic", heuristic_from_msg)):
+            try:
+                convert(self._received[part])
+            except _MALFORMED:
+                return part
+        return "artifacts"
 
     def _reject(self, key: str, reason: str) -> None:
         """Log why the message on ``key``'s topic is ignored, and put back the one the planner

@@ -66,8 +66,8 @@ class Kinematics:
         ``damping``: every joint's damping in pybullet's solver (None: pybullet's default).
         ``accept``: a further test of a solution (e.g. against the object the hand holds); a
         solution it rejects is an IK branch like a colliding one, and the next seed is tried.
-        Returns None when no attempt is within ``tol_pos`` (m) and ``tol_ang`` (rad).  The
-        arm is left at its previous configuration.
+        Returns None when no attempt is within ``tol_pos`` (m) and ``tol_ang`` (rad), valid
+        and accepted.  The arm is left at its previous configuration.
         """
         a = self._arm[arm]
         pb = self._pb
