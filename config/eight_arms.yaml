@@ -68,7 +68,7 @@
       seed: 1
       stable_poses_per_surface: 6
       grasps_per_pose: 4
-      handoffs_per_edge: 4
+      handoffs_per_edge: 8  # twice the other cells': a plan hands the object on five times
       roadmap_milestones: 600
       ik_restarts: 8
       cache_dir: ~/.cache/gmam_planner
@@ -76,6 +76,10 @@
     planner:
       timeout: 60.0
       goal_tolerance: 0.05
+      # G_MAM resolves 3 candidates for every child it samples and keeps the one its arms
+      # reach soonest: with the 8 handoffs per edge, plans along this line come out shorter
+      # (docs/results.md)
+      child_candidates: 3
       bag_dir: ~/.local/share/gmam_planner/bags
       # For real arms (README, "Before a plan goes to real arms"): uncomment, with the
       # figures of your grippers and controllers in place of these examples.

@@ -50,11 +50,14 @@ def _budget_note(meta: dict) -> str:
     if "gmam" not in meta["methods"]:
         return ""
     budget = meta.get("planning_time", 0.0)
+    pool = meta.get("child_candidates", 1)
+    children = (f" For every child it samples, G_MAM resolves {pool} candidates and keeps the one of least "
+                f"lower-bound cost (`planner.child_candidates`; not in the paper).") if pool > 1 else ""
     if not budget:
-        return " G_MAM returns its first plan, as the paper's Alg. 2 does (planning time 0)."
+        return " G_MAM returns its first plan, as the paper's Alg. 2 does (planning time 0)." + children
     return (f" G_MAM searches on after its first plan for better ones until {budget:g} s after the request, "
             f"or until no cheaper plan can exist (planning time {budget:g} s; not in the paper). "
-            f"Random-MMP returns its first plan.")
+            f"Random-MMP returns its first plan." + children)
 
 
 def _overlap_note(meta: dict) -> str:

@@ -98,6 +98,7 @@ def meta(config: BenchConfig, cell: Cell, wall_time: float, started: float, prep
         "anytime": config.anytime is not None,
         "overlap_motions": cell.planner.overlap_motions,
         "lazy_search": cell.planner.lazy_search,
+        "child_candidates": cell.planner.child_candidates,
         "clearance": cell.clearance,
         "arm_clearance": cell.arm_clearance,
         "versions": {"gmam_planner": _version("gmam_planner") or _version("gmam-planner"),

@@ -40,6 +40,8 @@ CHECK_RESOLUTION = 0.01
 CHECK_RESOLUTION_RANGE = (1e-4, 0.05)
 # s, planner.planning_time: the search's budget from the query's start (0 = its first plan)
 PLANNING_TIME = 0.0
+# planner.child_candidates: more only costs IK at children the search never keeps
+MAX_CHILD_CANDIDATES = 20
 ARM_SIDES = ("left", "right")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")  # the Baxter arm's joints, in order
 AT_HOME = 1e-6  # rad: an arm this close to home in every joint is at home
@@ -110,6 +112,9 @@ class PlannerParams:
     # gmam: plan a transition's motion when its node is chosen, not when it is generated
     # (false: every child's motion when generated, as Alg. 2)
     lazy_search: bool = True
+    # gmam: candidates resolved for every child an expansion samples along an automaton edge;
+    # the children kept are those of least lower-bound transition cost (1: at random, Alg. 2)
+    child_candidates: int = 1
     # execution: the next arm starts moving during the one before where the check allows
     overlap_motions: bool = False
 

@@ -11,6 +11,7 @@ from .model import (
     ARM_SIDES,
     CHECK_RESOLUTION_RANGE,
     MAX_ARM_CLEARANCE,
+    MAX_CHILD_CANDIDATES,
     MAX_CLEARANCE,
     MAX_GOAL_TOLERANCE,
     MAX_GRIPPER_TIME,
@@ -223,6 +224,8 @@ def _parse_planner(params: Params) -> PlannerParams:
         planning_time=get_float(params, "planner.planning_time", d.planning_time, lo=0.0, hi=MAX_TIMEOUT),
         overlap_motions=get_bool(params, "planner.overlap_motions", d.overlap_motions),
         lazy_search=get_bool(params, "planner.lazy_search", d.lazy_search),
+        child_candidates=get_int(params, "planner.child_candidates", d.child_candidates, lo=1,
+                                 hi=MAX_CHILD_CANDIDATES),
     )
 
 

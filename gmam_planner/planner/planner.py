@@ -175,10 +175,12 @@ class Planner:
 
     def _context(self, query: Query, rng: np.random.Generator, deadline: Deadline,
                  automaton: Automaton | None = None,
-                 prefer_goal_grasps: bool = False, query_ik_restarts: int | None = None) -> QueryContext:
+                 prefer_goal_grasps: bool = False, query_ik_restarts: int | None = None,
+                 child_candidates: int = 1) -> QueryContext:
         settings = SearchSettings(per_edge=self.per_edge, ik_restarts=min(4,
                 self.cell.preprocessing.ik_restarts),
-                                  query_ik_restarts=query_ik_restarts, prefer_goal_grasps=prefer_goal_grasps)
+                                  query_ik_restarts=query_ik_restarts, prefer_goal_grasps=prefer_goal_grasps,
+                                  child_candidates=child_candidates)
         return QueryContext(self.cell, self.wc, automaton or self.automaton, self.artifacts, query, rng,
                             deadline,
                             settings, self.shared)
@@ -224,7 +226,8 @@ class Planner:
         ctx = self._context(query, rng, deadline or Deadline(self.cell.planner.timeout),
                             self.automaton if method == "gmam" else self.full_automaton,
                             prefer_goal_grasps=method == "gmam",
-                            query_ik_restarts=self.cell.preprocessing.ik_restarts)
+                            query_ik_restarts=self.cell.preprocessing.ik_restarts,
+                            child_candidates=self.cell.planner.child_candidates if method == "gmam" else 1)
         expander = OnlineExpander if method == "random_mmp_online" else Expander
         return expander(ctx, motion, fallback)
 

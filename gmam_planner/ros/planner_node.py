@@ -66,7 +66,7 @@ _INPUTS = {"automaton": (AutomatonMsg, AUTOMATON_TOPIC), "artifacts": (Artifacts
 RUNTIME_PARAMETERS = ("planner.timeout", "planner.goal_tolerance", "planner.bag_dir",
                       "planner.velocity_scaling",
                       "planner.max_acceleration", "planner.gripper_time", "planner.planning_time",
-                      "planner.overlap_motions", "planner.lazy_search")
+                      "planner.overlap_motions", "planner.lazy_search", "planner.child_candidates")
 
 
 # what a message that is not what our own nodes publish raises when it is read

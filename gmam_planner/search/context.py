@@ -27,6 +27,7 @@ class SearchSettings:
     """How a query's transitions are sampled and planned (the Planner's choices)."""
 
     per_edge: int = 2  # new children sampled per automaton edge and expansion
+    child_candidates: int = 1  # G_MAM: candidates resolved per child; the cheapest kept
     resolution: float = RESOLUTION  # rad, the roadmap edges' online check step
     ik_restarts: int = 4  # random restarts of IK at a pose
     query_ik_restarts: int | None = None  # ... at the query's own poses (None: ik_restarts)

@@ -327,12 +327,16 @@ class Expander:
             rest = [c for c, y in zip(rest, ok) if y] + [c for c, y in zip(rest, ok) if not y]
         return first + rest
 
-    def sample(self, n: Node, ordered: Iterable[Candidate], count: int) -> list[tuple[Node, Candidate]]:
+    def sample(self, n: Node, ordered: Iterable[Candidate], count: int,
+               pool: int = 1) -> list[tuple[Node, Candidate]]:
         """Resolve candidates in order until ``count`` children are found; each one tried
-        (IK failures included) is marked in ``n.tried``."""
+        (IK failures included) is marked in ``n.tried``.  With ``pool`` > 1, up to ``pool`` x
+        ``count`` children are resolved and the ``count`` whose transition from ``n`` has the
+        least lower bound (:meth:`FindPath.lower_bound`) are kept; the others are not marked
+        tried, so a later expansion of ``n`` may still draw them."""
         out: list[tuple[Node, Candidate]] = []
         for c in ordered:
-            if len(out) >= count:
+            if len(out) >= count * pool:
                 break
             self.ctx.deadline.check()
             n.tried.add(c.descriptor)
@@ -340,6 +344,11 @@ class Expander:
             if child is None or child is n:
                 continue
             out.append((child, c))
+        if len(out) > count:
+            order = sorted(range(len(out)), key=lambda i: (self.find.lower_bound(n, out[i][0]), i))
+            for i in order[count:]:
+                n.tried.discard(out[i][1].descriptor)
+            out = [out[i] for i in sorted(order[:count])]
         return out
 
     def children(self, n: Node, per_edge: int | None = None,
@@ -349,7 +358,8 @@ class Expander:
         per_edge = self.per_edge if per_edge is None else per_edge
         out: list[tuple[Node, Candidate]] = []
         for edge_type, edge in (self.edges_for(n) if edges is None else edges):
-            out.extend(self.sample(n, self.ordered_candidates(n, edge_type, edge), per_edge))
+            out.extend(self.sample(n, self.ordered_candidates(n, edge_type, edge), per_edge,
+                                   self.ctx.settings.child_candidates))
         return out
 
 

@@ -67,3 +67,16 @@ def test_online_random_mmp_faces_the_papers_random_mmp_in_a_run_without_random_m
     md = bench_report.summary_markdown({"meta": both, "rows": HAND + rows[1::2],
                                  "summary": summarize(HAND + rows[1::2], both["methods"])})
     assert md.count("Random-MMP (paper, Table)") == 1
+
+
+def test_the_summary_says_when_gmam_kept_the_cheapest_of_several_candidate_children():
+    methods = ["gmam", "random_mmp"]
+    meta = {"cell": "eight_arms", "queries": 5, "seed": 0, "timeout": 60.0, "methods": methods, "jobs": 2,
+            "via_service": False, "command": "gmam bench", "params_sha256": "x", "cell_digest": "y",
+            "versions": {"python": "3"}, "machine": {"cpu_model": "cpu", "cores": 2, "platform": "linux"},
+            "wall_time": 1.0, "started": "now"}
+    doc = {"meta": meta, "rows": HAND, "summary": summarize(HAND, methods)}
+    assert "child_candidates" not in bench_report.summary_markdown(doc)  # a run before the setting
+    doc["meta"] = {**meta, "child_candidates": 3}
+    assert ("G_MAM resolves 3 candidates and keeps the one of least lower-bound cost "
+            "(`planner.child_candidates`") in bench_report.summary_markdown(doc)

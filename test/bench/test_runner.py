@@ -71,7 +71,7 @@ def test_results_schema(small_bench):
     assert meta["command"].startswith("gmam bench") and meta["wall_time"] > 0
     # the cell's planner settings
     assert meta["planning_time"] == 0.0 and meta["anytime"] is False and meta["overlap_motions"] is False
-    assert meta["lazy_search"] is True
+    assert meta["lazy_search"] is True and meta["child_candidates"] == 1
     assert meta["clearance"] == 0.0 and meta["arm_clearance"] == 0.0
     warm = meta["warm_cache"]  # filled once by the parent, loaded by the workers before timing
     assert warm["used"] is True and warm["time"] >= 0 and warm["counts"]["ik"] > 0

@@ -237,6 +237,18 @@ def test_lazy_search_is_on_by_default_a_bool_and_no_preprocessing_setting(tmp_pa
     assert info.value.name == "planner.lazy_search" and "true or false" in str(info.value)
 
 
+def test_child_candidates_is_one_by_default_a_bounded_integer_and_no_preprocessing_setting(tmp_path):
+    shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
+    assert shipped.planner.child_candidates == 1  # children drawn at random, as Alg. 2
+    assert load_cell(CONFIG / "eight_arms.yaml").planner.child_candidates == 3
+    cell = load_cell(_shelves_with(tmp_path, child_candidates=4), require_geometry=True)
+    assert cell.planner.child_candidates == 4 and cell.digest() == shipped.digest()
+    for bad, why in ((0, ">= 1"), (21, "<= 20"), (2.5, "integer"), (True, "integer")):
+        with pytest.raises(ParameterError) as info:
+            load_cell(_shelves_with(tmp_path, child_candidates=bad), require_geometry=True)
+        assert info.value.name == "planner.child_candidates" and why in str(info.value)
+
+
 def test_overlap_motions_is_off_by_default_a_bool_and_no_preprocessing_setting(tmp_path):
     shipped = load_cell(CONFIG / "shelves.yaml", require_geometry=True)
     assert shipped.planner.overlap_motions is False  # the paper's timing: one arm at a time
