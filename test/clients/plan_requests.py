@@ -128,6 +128,7 @@ def main() -> int:
                          "empty_bag_dir": set_parameter(node, "planner_node", "planner.bag_dir", ""),
                          "tiny_scaling": set_parameter(node, "planner_node", "planner.velocity_scaling",
                                                        1e-9),
+                         "no_candidates": set_parameter(node, "planner_node", "planner.child_candidates", 0),
                          # names the node never declared: rclpy's own refusal named none
                          "left_out": set_parameter(node, "planner_node", "planner.check_resolution", 0.002),
                          "misspelt": set_parameter(node, "planner_node", "planner.timeot", 5.0),

@@ -243,7 +243,8 @@ def test_run_time_parameters_change_the_next_plan_and_bad_ones_are_refused(sessi
     for key, fragment in (("bad_bag_dir",
                            "parameter 'planner.bag_dir' = '~nosuchuser/bags': cannot expand '~'"),
                           ("empty_bag_dir", "parameter 'planner.bag_dir' = '': must name a directory"),
-                          ("tiny_scaling", "parameter 'planner.velocity_scaling' = 1e-09: must be >= 0.01")):
+                          ("tiny_scaling", "parameter 'planner.velocity_scaling' = 1e-09: must be >= 0.01"),
+                          ("no_candidates", "parameter 'planner.child_candidates' = 0: must be >= 1")):
         assert params[key]["ok"] is False and fragment in params[key]["reason"], params[key]
     for key, name in (("fixed", "object.size"), ("preprocessing", "preprocessing.seed")):
         assert params[key]["ok"] is False
